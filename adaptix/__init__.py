@@ -1,0 +1,27 @@
+"""adaptix: online, model-free adaptation of legged-robot parameters to minimise
+the cost of transport (Aboufazeli et al., 2023, Front. Robot. AI 10:1127898)."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .metrics import CostMetric, ElectricalCoT
+from .parameters import ParameterSpace, ParameterSpec
+from .plant import Gait, Plant, Settings
+from .records import BlockRecord, MotorConstants
+
+try:
+    __version__ = version("adaptix")
+except PackageNotFoundError:  # running from a source tree without install
+    __version__ = "0.0.0"
+
+__all__ = [
+    "BlockRecord",
+    "CostMetric",
+    "ElectricalCoT",
+    "Gait",
+    "MotorConstants",
+    "ParameterSpace",
+    "ParameterSpec",
+    "Plant",
+    "Settings",
+    "__version__",
+]

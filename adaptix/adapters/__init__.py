@@ -1,0 +1,1 @@
+"""Adapters: turn costs into the next parameter values (ask/tell)."""

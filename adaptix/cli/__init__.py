@@ -1,0 +1,51 @@
+"""The adaptix command line: ``adaptix run | plugins | bench | ...``.
+
+Each sub-command lives in its own module with ``add_parser(subparsers)``
+registering itself and a ``main(args) -> int``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+#: Sub-command modules, in the order ``--help`` lists them.
+COMMANDS = ("run", "plugins", "bench")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="adaptix",
+        description="Adapt a legged robot's parameters while it walks to minimise its cost of transport "
+        "(block-wise stochastic gradient of Aboufazeli et al., 2023).",
+    )
+    parser.add_argument("--version", action="version", version=f"adaptix {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f".{name}", __name__).add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ..registry import PluginError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except PluginError as exc:
+        print(f"adaptix: plugin error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("adaptix: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

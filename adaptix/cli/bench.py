@@ -1,0 +1,29 @@
+"""``adaptix bench``: speed figures (adapter ask/tell, UPed real-time factor)."""
+
+from __future__ import annotations
+
+import importlib
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="print speed benchmarks",
+                       description="Print speed figures: the cost of one adapter ask/tell pair and, when the "
+                       "UPed plugin is installed, the simulation's real-time factor on one core.")
+    p.add_argument("which", nargs="*", default=["adapter", "uped"], choices=["adapter", "uped"],
+                   help="benchmarks to run")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    if "adapter" in args.which:
+        from ..bench import bench_ask_tell
+
+        bench_ask_tell()
+    if "uped" in args.which:
+        try:
+            module = importlib.import_module("adaptix_uped.bench")
+        except ImportError as exc:
+            print(f"uped benchmark unavailable: {exc}")
+            return 1
+        module.main()
+    return 0

@@ -1,0 +1,234 @@
+"""Run configuration (pydantic), TOML loading and resolution into live objects."""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .adapters.base import Adapter
+from .metrics import CostMetric
+from .parameters import ParameterSpace, ParameterSpec
+from .plant import Gait, Plant
+from .registry import Registry, default_registry
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be run; the message says which field and why."""
+
+
+class ParameterOverride(BaseModel):
+    """Run-config overrides of a declared parameter's spec (working units)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    initial: float | None = None
+    lower: float | None = None
+    upper: float | None = None
+    step: float | None = None
+    saturation: float | None = None
+    probe: float | None = None
+
+
+class InvalidBlockPolicy(BaseModel):
+    """What the online loop does with a block that ended early (a fall).
+
+    ``retry``: the adapter is not told; the robot is restarted (plant reset
+    with a seed derived from the run seed, block and attempt) and the block
+    is run again with the same parameters, at most ``max_retries`` times,
+    after which the run stops with an error.
+    ``penalty``: the adapter is told ``penalty_factor`` times the highest
+    valid cost seen so far (retrying instead while there is none), and the
+    robot is restarted for the next block.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    policy: Literal["retry", "penalty"] = "retry"
+    max_retries: int = Field(default=3, ge=0)
+    penalty_factor: float = Field(default=1.5, ge=1)
+
+
+class ScheduleStep(BaseModel):
+    """Settings that change at the start of block ``block`` (1-based), e.g. a
+    change of hip angular velocity (Sec. 4.1.4)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    block: int = Field(ge=1)
+    plant_settings: dict[str, Any] = Field(default_factory=dict)
+    gait_settings: dict[str, Any] = Field(default_factory=dict)
+
+
+class RunConfig(BaseModel):
+    """One online-adaptation run: what walks, what adapts, for how long."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    plant: str = "landscape"
+    gait: str | None = "trot"
+    adapter: str = "sgd-tanh"
+    metric: str | None = Field(default=None, description="default: the plant's own default metric")
+    blocks: int = Field(default=300, ge=1)
+    strides_per_block: int = Field(default=5, ge=1, description="N_b of Sec. 3.2")
+    seed: int = Field(default=1, ge=0)
+    adapt: list[str] | None = Field(default=None, description="update order; default: gait's then plant's defaults")
+    plant_settings: dict[str, Any] = Field(default_factory=dict)
+    gait_settings: dict[str, Any] = Field(default_factory=dict)
+    adapter_options: dict[str, Any] = Field(default_factory=dict)
+    metric_options: dict[str, Any] = Field(default_factory=dict)
+    parameters: dict[str, ParameterOverride] = Field(default_factory=dict)
+    invalid_blocks: InvalidBlockPolicy = Field(default_factory=InvalidBlockPolicy)
+    schedule: list[ScheduleStep] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _unique_adapt(self) -> RunConfig:
+        if self.adapt is not None:
+            if not self.adapt:
+                raise ValueError("adapt must name at least one parameter")
+            if len(set(self.adapt)) != len(self.adapt):
+                raise ValueError("adapt names a parameter twice")
+        return self
+
+
+def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
+    lines = []
+    for err in exc.errors():
+        path = ".".join(str(p) for p in (prefix, *err["loc"]) if p != "")
+        lines.append(f"  {path or '(config)'}: {err['msg']}")
+    return "invalid configuration:\n" + "\n".join(lines)
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> RunConfig:
+    """Read a TOML file (optional) and apply flag overrides; raise ConfigError."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        try:
+            data = tomllib.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"config file not found: {path}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
+    data.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc)) from None
+
+
+@dataclass
+class Setup:
+    """A configuration resolved into live objects, ready for the online loop."""
+
+    config: RunConfig
+    plant: Plant
+    gait: Gait | None
+    metric: CostMetric
+    metric_name: str
+    space: ParameterSpace  # the adapted parameters, in update order
+    fixed: dict[str, float]  # every other parameter's value, working units
+    all_specs: dict[str, ParameterSpec]
+    adapter: Adapter
+
+    def values_si(self, adapted: Mapping[str, float]) -> dict[str, float]:
+        """Every parameter's value in SI: the one unit boundary of a run."""
+        values = {**self.fixed, **adapted}
+        return {name: values[name] * self.all_specs[name].si_per_unit for name in values}
+
+    def close(self) -> None:
+        self.plant.close()
+
+
+def _build(kind: str, name: str, factory, settings: Mapping, field: str):
+    try:
+        return factory(dict(settings))
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, field)) from None
+
+
+def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapter: bool = True) -> Setup:
+    """Build plant, gait, metric, parameter space and adapter; raise ConfigError."""
+    registry = registry or default_registry()
+    from .registry import UnknownNameError
+
+    try:
+        plant_factory = registry.factory("plants", config.plant)
+        adapter_factory = registry.factory("adapters", config.adapter)
+    except UnknownNameError as exc:
+        raise ConfigError(str(exc)) from None
+
+    plant = _build("plant", config.plant, plant_factory, config.plant_settings, "plant_settings")
+    try:
+        gait = None
+        if plant.requires_gait:
+            if not config.gait:
+                raise ConfigError(
+                    f"plant {config.plant!r} needs a gait; available: {', '.join(registry.names('gaits'))}"
+                )
+            try:
+                gait_factory = registry.factory("gaits", config.gait)
+            except UnknownNameError as exc:
+                raise ConfigError(str(exc)) from None
+            gait = _build("gait", config.gait, gait_factory, config.gait_settings, "gait_settings")
+        elif config.gait_settings:
+            raise ConfigError(f"gait_settings given but plant {config.plant!r} uses no gait")
+
+        metric_name = config.metric or plant.default_metric
+        try:
+            metric = registry.factory("metrics", metric_name)(**config.metric_options)
+        except UnknownNameError as exc:
+            raise ConfigError(str(exc)) from None
+        except TypeError as exc:
+            raise ConfigError(f"metric_options: {exc}") from None
+
+        declared: list[ParameterSpec] = (gait.parameters() if gait else []) + plant.parameters()
+        specs: dict[str, ParameterSpec] = {}
+        for spec in declared:
+            if spec.name in specs:
+                raise ConfigError(f"parameter {spec.name!r} is declared by both the gait and the plant")
+            specs[spec.name] = spec
+        unknown = sorted(set(config.parameters) - set(specs))
+        if unknown:
+            raise ConfigError(f"parameters: unknown parameter(s) {unknown}; declared: {sorted(specs)}")
+        for name, override in config.parameters.items():
+            try:
+                specs[name] = specs[name].with_overrides(**override.model_dump())
+            except ValidationError as exc:
+                raise ConfigError(format_validation_error(exc, f"parameters.{name}")) from None
+
+        if config.adapt is not None:
+            adapted = list(config.adapt)
+        else:
+            adapted = [*_default_adapted(gait), *_default_adapted(plant)]
+        missing = [n for n in adapted if n not in specs]
+        if missing:
+            raise ConfigError(f"adapt: unknown parameter(s) {missing}; declared: {sorted(specs)}")
+        if not adapted:
+            raise ConfigError("nothing to adapt: set 'adapt' to a list of parameter names")
+        space = ParameterSpace(specs[n] for n in adapted)
+        fixed = {n: s.initial for n, s in specs.items() if n not in space}
+        adapter = None
+        if build_adapter:
+            try:
+                adapter = adapter_factory(space, config.adapter_options, config.seed)
+            except ValidationError as exc:
+                raise ConfigError(format_validation_error(exc, "adapter_options")) from None
+            except ValueError as exc:
+                raise ConfigError(f"adapter_options: {exc}") from None
+        return Setup(config, plant, gait, metric, metric_name, space, fixed, specs, adapter)
+    except BaseException:
+        plant.close()
+        raise
+
+
+def _default_adapted(component: Plant | Gait | None) -> list[str]:
+    if component is None:
+        return []
+    default = getattr(component, "default_adapted", None)
+    if default is None:
+        return [s.name for s in component.parameters()]
+    return list(default)

@@ -1,0 +1,106 @@
+"""The Plant and Gait interfaces.
+
+A plant is anything that can walk one block with given parameter values: a
+simulation, or a real robot behind a hardware link. It takes its adaptable
+parameters *by name* (SI units), never as hard-wired fields, so a new
+adaptable parameter is a new entry in :meth:`Plant.parameters`, not a new
+argument.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from .parameters import ParameterSpec
+from .records import BlockRecord
+
+
+class Settings(BaseModel):
+    """Base of every plant/gait settings model: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class Gait(ABC):
+    """Joint targets as a function of time and gait parameters.
+
+    Subclasses set ``Settings`` to their pydantic settings model; operating
+    conditions (e.g. hip angular velocity) are settings and may be changed
+    between blocks with :meth:`update_settings`.
+    """
+
+    Settings: type[Settings] = Settings
+
+    def __init__(self, settings: Settings | Mapping | None = None):
+        self.settings = self.Settings.model_validate(settings or {})
+
+    @abstractmethod
+    def parameters(self) -> list[ParameterSpec]:
+        """The gait's adaptable parameters, with their default specs."""
+
+    @abstractmethod
+    def stride_period_s(self, values_si: Mapping[str, float]) -> float:
+        """Duration of one stride for the given parameter values (SI)."""
+
+    @abstractmethod
+    def targets(self, t_s: float, values_si: Mapping[str, float]) -> np.ndarray:
+        """Joint position targets (rad) at time ``t_s`` within the gait cycle."""
+
+    def target_velocities(self, t_s: float, values_si: Mapping[str, float]) -> np.ndarray:
+        """Joint velocity targets (rad/s); central difference unless overridden."""
+        h = 1e-5
+        return (self.targets(t_s + h, values_si) - self.targets(t_s - h, values_si)) / (2 * h)
+
+    def update_settings(self, **changes: object) -> None:
+        """Change operating conditions between blocks (validated)."""
+        data = self.settings.model_dump()
+        data.update(changes)
+        self.settings = self.Settings.model_validate(data)
+
+
+class Plant(ABC):
+    """Runs blocks of strides and reports what was measured.
+
+    Subclasses set ``Settings`` to their pydantic settings model and
+    ``default_metric`` to the name of the cost metric that suits them.
+    ``requires_gait`` is False for plants that need no gait (the landscape).
+    """
+
+    Settings: type[Settings] = Settings
+    default_metric: str = "electrical-cot"
+    requires_gait: bool = True
+
+    def __init__(self, settings: Settings | Mapping | None = None):
+        self.settings = self.Settings.model_validate(settings or {})
+
+    @abstractmethod
+    def parameters(self) -> list[ParameterSpec]:
+        """The plant's own adaptable parameters, with their default specs."""
+
+    @abstractmethod
+    def reset(self, seed: int) -> None:
+        """Put the plant in its initial state; every random thing derives from ``seed``."""
+
+    @abstractmethod
+    def run_block(self, gait: Gait | None, values_si: Mapping[str, float], n_strides: int = 5) -> BlockRecord:
+        """Walk ``n_strides`` strides with ``values_si`` (every plant and gait
+        parameter, by name, SI units) and return the block record."""
+
+    def update_settings(self, **changes: object) -> None:
+        """Change operating conditions between blocks (validated)."""
+        data = self.settings.model_dump()
+        data.update(changes)
+        self.settings = self.Settings.model_validate(data)
+
+    def close(self) -> None:
+        """Release resources (simulators, hardware links)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,72 @@
+"""What a plant returns for one block: the sampled signals a cost metric needs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MotorConstants:
+    """DC motor constants used by Eq. 5 (same for every motor, as in the paper).
+
+    Attributes:
+        resistance_ohm: coil resistance R.
+        torque_constant_nm_per_a: torque constant k_t (motor side).
+        gear_ratio: gearbox ratio R_G (joint speed * R_G = motor speed).
+    """
+
+    resistance_ohm: float
+    torque_constant_nm_per_a: float
+    gear_ratio: float
+
+
+@dataclass
+class BlockRecord:
+    """One block of N_b strides (paper Sec. 3.2), sampled at the controller period.
+
+    Arrays are indexed by sample n; ``motor_current_a`` and
+    ``joint_velocity_rad_s`` have one column per motor.
+
+    Attributes:
+        time_s: sample times, shape (n,).
+        sample_period_s: Delta t(n) of Eq. 5, shape (n,) (constant on UPed).
+        motor_current_a: I_i(n), shape (n, motors).
+        joint_velocity_rad_s: omega_i(n), hip/shoulder angular velocity after
+            the gearbox, shape (n, motors).
+        forward_distance_m: distance travelled forward during the block.
+        mean_forward_velocity_m_s: V(m) of Eq. 4.
+        stride_start_s: start time of each stride of the block.
+        total_mass_kg: M of Eq. 4.
+        motor: the motor constants of Eq. 5.
+        valid: False when the block ended early (a fall is not a cost).
+        invalid_reason: why the block is invalid.
+        reported_cost: a plant's own cost measurement, for plants that have
+            no electrical signals (the benchmark landscape).
+        cost_noise: additive measurement noise on the cost, drawn by the
+            plant from its seeded generator (paper Sec. 4.1.1: sigma 0.005);
+            :meth:`adaptix.metrics.CostMetric.evaluate` adds it.
+        extras: any further per-block figures a plant reports (pitch range,
+            swing-contact share, ...), plain floats.
+    """
+
+    time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sample_period_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    motor_current_a: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    joint_velocity_rad_s: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    forward_distance_m: float = float("nan")
+    mean_forward_velocity_m_s: float = float("nan")
+    stride_start_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    total_mass_kg: float = float("nan")
+    motor: MotorConstants | None = None
+    valid: bool = True
+    invalid_reason: str = ""
+    reported_cost: float | None = None
+    cost_noise: float = 0.0
+    extras: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        """Block duration: the sum of the sampling periods."""
+        return float(np.sum(self.sample_period_s)) if self.sample_period_s.size else float("nan")

@@ -1,0 +1,1 @@
+"""An example third-party adaptix plugin (see docs/plugins.md)."""

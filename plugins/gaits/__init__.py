@@ -1,0 +1,1 @@
+"""Gaits for planar quadrupeds: trot and more."""

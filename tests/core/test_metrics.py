@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+
+from adaptix.metrics import ElectricalCoT, ReportedCost, motor_average_power_w
+from adaptix.records import BlockRecord, MotorConstants
+
+MOTOR = MotorConstants(resistance_ohm=2.0, torque_constant_nm_per_a=0.05, gear_ratio=10.0)
+
+
+def record(current, omega, dt, velocity=0.5, mass=8.0, noise=0.0):
+    return BlockRecord(time_s=np.cumsum(dt) - dt[0], sample_period_s=np.asarray(dt, float),
+                       motor_current_a=np.asarray(current, float), joint_velocity_rad_s=np.asarray(omega, float),
+                       mean_forward_velocity_m_s=velocity, total_mass_kg=mass, motor=MOTOR, cost_noise=noise)
+
+
+def test_eq5_by_hand_two_samples_one_motor():
+    # n=0: R I^2 = 2*1 = 2, |w R_G k_t I| = |3*10*0.05*1| = 1.5  -> 3.5 W for 0.1 s
+    # n=1: R I^2 = 2*4 = 8, |-1*10*0.05*2| = 1.0             -> 9.0 W for 0.3 s
+    rec = record([[1.0], [2.0]], [[3.0], [-1.0]], [0.1, 0.3])
+    assert motor_average_power_w(rec) == pytest.approx([(3.5 * 0.1 + 9.0 * 0.3) / 0.4])
+
+
+def test_eq4_generic_over_motor_count():
+    rng = np.random.default_rng(0)
+    for motors in (1, 4, 6):
+        i = rng.normal(size=(50, motors))
+        w = rng.normal(size=(50, motors))
+        dt = np.full(50, 1e-3)
+        rec = record(i, w, dt, velocity=0.44, mass=8.2)
+        expected = sum(
+            np.mean(2.0 * i[:, k] ** 2 + np.abs(w[:, k] * 10 * 0.05 * i[:, k])) for k in range(motors)
+        ) / (8.2 * 9.80665 * 0.44)
+        assert ElectricalCoT().compute(rec) == pytest.approx(expected, rel=1e-12)
+
+
+def test_evaluate_adds_measurement_noise_and_rejects_invalid():
+    rec = record([[1.0]], [[0.0]], [1.0], velocity=1.0, mass=1.0 / 9.80665, noise=0.01)
+    assert ElectricalCoT().compute(rec) == pytest.approx(2.0)
+    assert ElectricalCoT().evaluate(rec) == pytest.approx(2.01)
+    rec.valid, rec.invalid_reason = False, "fell"
+    with pytest.raises(ValueError, match="fell"):
+        ElectricalCoT().evaluate(rec)
+
+
+def test_non_positive_velocity_is_an_error():
+    with pytest.raises(ValueError, match="velocity"):
+        ElectricalCoT().compute(record([[1.0]], [[0.0]], [1.0], velocity=0.0))
+
+
+def test_reported_cost():
+    assert ReportedCost().evaluate(BlockRecord(reported_cost=0.25, cost_noise=-0.01)) == pytest.approx(0.24)
+    with pytest.raises(ValueError, match="reported no cost"):
+        ReportedCost().compute(BlockRecord())
