@@ -11,7 +11,7 @@ import importlib
 import sys
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ("run", "plugins", "bench")
+COMMANDS = ("run", "sweep", "montecarlo", "reproduce", "runs", "plugins", "bench")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,6 +45,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("adaptix: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `adaptix runs export 3 | head`: the reader left, not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

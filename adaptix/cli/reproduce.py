@@ -1,0 +1,77 @@
+"""``adaptix reproduce``: Tables 2-3 and Figures 3-6 of the paper on our simulator."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+
+def add_parser(sub) -> None:
+    from .common import add_execution_options
+
+    p = sub.add_parser(
+        "reproduce", help="the paper's Tables 2-3 and Figures 3-6 on the UPed simulation, as a report",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="For each of Table 2's ten conditions, sweep the (stride angle, touchdown pressure) grid "
+        "for the optimum and run Monte-Carlo online learning for the steady state; run Table 3's two speed "
+        "changes; write report.md (ours beside the paper's, column by column), PNG figures and CSV tables.",
+        epilog="scales: quick = 3 runs, 2.5 deg x 2e5 Pa grid of 15 s points (a look, under half an hour here); "
+        "medium = 10 runs, 1 deg x 0.5e5 Pa, 30 s; paper = 50 runs, 0.5 deg x 0.25e5 Pa, 180 s.\n"
+        "examples:\n"
+        "  adaptix reproduce --quick --out docs/reproduction\n"
+        "  adaptix reproduce --scale paper --executor dask --scheduler tcp://head:8786\n"
+        "  adaptix reproduce --quick --conditions 4 --runs 2     # one condition (0-based row of Table 2)",
+    )
+    p.add_argument("config", nargs="?", help="TOML base run config (plant, gait, adapter, settings)")
+    p.add_argument("--quick", action="store_true", help="same as --scale quick")
+    p.add_argument("--scale", choices=["quick", "medium", "paper"], default="paper")
+    p.add_argument("--runs", type=int, help="override the scale's runs per condition")
+    p.add_argument("--blocks", type=int, help="override the scale's blocks per online run")
+    p.add_argument("--duration", type=float, help="override the scale's simulated seconds per grid point")
+    p.add_argument("--conditions", type=int, nargs="*", help="rows of Table 2 to run (0-9; default all)")
+    p.add_argument("--no-speed-changes", action="store_true", help="skip Table 3")
+    p.add_argument("--seed", type=int, help="base seed")
+    add_execution_options(p)
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    import dataclasses
+
+    from ..config import ConfigError, load_config, resolve
+    from ..experiments.paper import TABLE2
+    from ..experiments.reproduce import SCALES, reproduce
+    from ..store import StoreError
+    from .common import err, experiment_context, out_dir
+
+    scale = SCALES["quick" if args.quick else args.scale]
+    changes = {k: v for k, v in {"runs": args.runs, "blocks": args.blocks, "duration_s": args.duration}.items()
+               if v is not None}
+    if args.blocks is not None:
+        changes["change_blocks"] = 2 * args.blocks
+    scale = dataclasses.replace(scale, **changes)
+    try:
+        base = load_config(args.config, {"seed": args.seed})
+        bad = [c for c in (args.conditions or []) if not 0 <= c < len(TABLE2)]
+        if bad:
+            raise ValueError(f"--conditions: rows {bad} do not exist; Table 2 has rows 0-{len(TABLE2) - 1}")
+        resolve(base).close()
+    except (ConfigError, ValueError) as exc:
+        err.print(f"[red]adaptix reproduce:[/] {exc}")
+        return 2
+    out = out_dir(args, "reproduce")
+    command = "adaptix " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[0].endswith("adaptix") else ""
+    err.print(f"reproduce: scale {scale.name}; report -> {out}/report.md")
+    try:
+        with experiment_context(args) as ctx:
+            report = reproduce(ctx, base, scale, out, conditions=args.conditions,
+                               speed_changes=not args.no_speed_changes, command=command)
+    except StoreError as exc:
+        err.print(f"[red]adaptix reproduce:[/] {exc}")
+        return 2
+    except KeyboardInterrupt:
+        err.print(f"interrupted; finished work is in {args.store}: run the same command with --resume")
+        return 130
+    print(f"report: {report}")
+    return 0

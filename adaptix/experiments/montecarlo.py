@@ -1,0 +1,102 @@
+"""Monte-Carlo online runs (paper Sec. 4.1.3-4.1.4, Table 2's right half, Table 3,
+Figures 5-6): K independent seeded runs of one online configuration."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import RunConfig
+from ..loop import derived_seed
+from .stats import excess_pct, last_window, per_block_band, stack_runs, steady_state
+
+
+def run_seed(config: RunConfig, run: int) -> int:
+    """Seed of run ``run`` of a Monte Carlo: derived from the config's seed."""
+    return derived_seed(config.seed, 7_000_003, run)
+
+
+def montecarlo_units(config: RunConfig, runs: int) -> dict[str, dict]:
+    return {
+        f"run={k:04d}": {"config": config.model_copy(update={"seed": run_seed(config, k)}).model_dump(mode="json")}
+        for k in range(runs)
+    }
+
+
+@dataclass
+class Window:
+    label: str
+    first: int  # 1-based, inclusive
+    last: int
+
+
+@dataclass
+class MonteCarloResult:
+    config: RunConfig
+    results: dict[str, dict]  # unit key -> online_run_unit result
+    experiment_id: int | None = None
+
+    @property
+    def complete_runs(self) -> list[dict]:
+        return [self.results[k] for k in sorted(self.results) if not self.results[k].get("aborted")]
+
+    @property
+    def aborted_runs(self) -> int:
+        return sum(1 for r in self.results.values() if r.get("aborted"))
+
+    @property
+    def parameter_names(self) -> list[str]:
+        runs = self.complete_runs
+        return list(runs[0]["values"]) if runs else []
+
+    def costs(self) -> np.ndarray:
+        return stack_runs([r["costs"] for r in self.complete_runs])
+
+    def values(self, name: str) -> np.ndarray:
+        return stack_runs([r["values"][name] for r in self.complete_runs])
+
+    def windows(self) -> list[Window]:
+        """The steady-state windows: the 100 blocks before each schedule change
+        (Table 3's first rows) and the last 100 blocks of the run."""
+        n = self.config.blocks
+        out = []
+        for step in sorted(self.config.schedule, key=lambda s: s.block):
+            if step.block > 1:
+                out.append(Window(f"before block {step.block}", max(1, step.block - 100), step.block - 1))
+        out.append(Window("final", max(1, n - 100 + 1), n))
+        return out
+
+    def statistics(self, optima: dict[str, float] | None = None) -> dict:
+        """Steady-state mean and std (Sec. 4.1.3 definitions) of the cost and every
+        parameter per window; ``excess_pct`` where ``optima`` gives the window's optimum CoT."""
+        if not self.complete_runs:
+            return {"runs": 0, "aborted_runs": self.aborted_runs, "windows": {}}
+        costs = self.costs()
+        stats = {"runs": costs.shape[0], "aborted_runs": self.aborted_runs, "windows": {}}
+        for w in self.windows():
+            entry = {"first_block": w.first, "last_block": w.last,
+                     "cost": steady_state(costs, w.first, w.last).as_dict()}
+            for name in self.parameter_names:
+                entry[name] = steady_state(self.values(name), w.first, w.last).as_dict()
+            if optima and w.label in optima:
+                entry["optimum_cost"] = optima[w.label]
+                entry["excess_pct"] = excess_pct(entry["cost"]["mean"], optima[w.label])
+            stats["windows"][w.label] = entry
+        return stats
+
+    def per_block_csv(self) -> str:
+        """Per-block mean and std across runs of the cost and every parameter."""
+        columns = {"cost": self.costs(), **{n: self.values(n) for n in self.parameter_names}}
+        bands = {k: per_block_band(v) for k, v in columns.items()}
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["block", *(f"{k}_{s}" for k in columns for s in ("mean", "std"))])
+        for b in range(columns["cost"].shape[1]):
+            w.writerow([b + 1, *(repr(float(bands[k][j][b])) for k in columns for j in (0, 1))])
+        return buf.getvalue()
+
+    def final_stats(self):
+        return last_window(self.costs())

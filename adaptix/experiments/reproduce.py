@@ -1,0 +1,317 @@
+"""``adaptix reproduce``: the paper's Tables 2-3 and Figures 3-6 on our simulator.
+
+For each of Table 2's ten conditions: a grid sweep (the optimum) and a Monte
+Carlo of online runs (the steady state and its excess over the optimum).
+For Table 3: Monte Carlos of the two speed changes (105 -> 70 and 70 -> 105
+deg/s after 300 of 600 blocks). Everything goes through the run store, so an
+interrupted reproduction resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import io
+import math
+import platform
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..config import RunConfig
+from ..runio import atomic_write_text, package_versions
+from .montecarlo import MonteCarloResult
+from .paper import SPEED_CHANGES, TABLE2, TABLE3, Table2Row, learning_rates, lowest_pressure_1e5pa
+from .runner import ExperimentContext, run_montecarlo, run_sweep
+from .sweep import GridAxis, SweepResult
+
+R, P = "stride_angle", "touchdown_pressure"
+
+
+@dataclass(frozen=True)
+class Scale:
+    """How big a reproduction is."""
+
+    name: str
+    runs: int  # Monte-Carlo runs per condition (the paper: 50)
+    blocks: int  # blocks per online run (the paper: 300)
+    change_blocks: int  # blocks per speed-change run (the paper: 600, change at the middle)
+    r_step_deg: float  # sweep grid step in stride angle (the paper: 0.25)
+    p_step_1e5pa: float  # sweep grid step in touchdown pressure (the paper: 0.25)
+    duration_s: float  # simulated seconds per grid point (the paper: 180)
+    repeats: int = 1  # restarts per grid point, averaged
+
+
+SCALES = {
+    "quick": Scale("quick", runs=3, blocks=300, change_blocks=600, r_step_deg=2.5, p_step_1e5pa=2.0, duration_s=15.0),
+    "medium": Scale("medium", runs=10, blocks=300, change_blocks=600, r_step_deg=1.0, p_step_1e5pa=0.5,
+                    duration_s=30.0),
+    "paper": Scale("paper", runs=50, blocks=300, change_blocks=600, r_step_deg=0.5, p_step_1e5pa=0.25,
+                   duration_s=180.0),
+}
+
+
+def condition_config(base: RunConfig, slope_deg: float, omega_deg_s: float, k_gnd_kn_m: float,
+                     blocks: int) -> RunConfig:
+    """The online-run config of one operating condition (learning rates of Sec. 4.1.3)."""
+    c_r, c_p = learning_rates(omega_deg_s)
+    data = base.model_dump()
+    data.update(
+        blocks=blocks,
+        plant_settings={**base.plant_settings, "slope_deg": slope_deg, "ground_stiffness_n_m": k_gnd_kn_m * 1e3},
+        gait_settings={**base.gait_settings, "hip_angular_velocity_deg_s": omega_deg_s},
+        parameters={**{k: v.model_dump() for k, v in base.parameters.items()},
+                    R: {"initial": 12.0, "lower": 10.0, "upper": 25.0, "step": c_r},
+                    P: {"initial": 4.0, "lower": lowest_pressure_1e5pa(omega_deg_s), "upper": 10.0, "step": c_p}},
+        adapt=[R, P],
+    )
+    return RunConfig.model_validate(data)
+
+
+def condition_axes(scale: Scale, omega_deg_s: float) -> list[GridAxis]:
+    return [GridAxis.span(R, 10.0, 25.0, scale.r_step_deg, "deg"),
+            GridAxis.span(P, lowest_pressure_1e5pa(omega_deg_s), 10.0, scale.p_step_1e5pa, "1e5 Pa")]
+
+
+@dataclass
+class ConditionResult:
+    paper: Table2Row
+    sweep: SweepResult
+    montecarlo: MonteCarloResult
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def optimum(self) -> dict:
+        return self.sweep.optimum or {"cost": math.nan, R: math.nan, P: math.nan}
+
+
+@dataclass
+class SpeedChangeResult:
+    name: str
+    omegas: tuple[float, float]
+    montecarlo: MonteCarloResult
+    optima: tuple[float, float]
+    stats: dict = field(default_factory=dict)
+
+
+def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
+              conditions: list[int] | None = None, speed_changes: bool = True, command: str = "") -> Path:
+    """Run the reproduction and write ``out/report.md`` with figures and CSV tables."""
+    start = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [TABLE2[i] for i in (conditions if conditions is not None else range(len(TABLE2)))]
+    results: list[ConditionResult] = []
+    sweeps: dict[tuple[float, float, float], SweepResult] = {}
+    for row in rows:
+        cfg = condition_config(base, row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m, scale.blocks)
+        sweep_cfg = cfg.model_copy(update={"plant_settings": {**cfg.plant_settings, "cost_noise_std": 0.0}})
+        sweep = run_sweep(ctx, sweep_cfg, condition_axes(scale, row.omega_deg_s), duration_s=scale.duration_s,
+                          repeats=scale.repeats, name=f"reproduce-{scale.name}-sweep-{row.key}",
+                          label=f"sweep {row.key}")
+        sweeps[(row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m)] = sweep
+        optimum = sweep.optimum["cost"] if sweep.optimum else None
+        mc = run_montecarlo(ctx, cfg, scale.runs, name=f"reproduce-{scale.name}-mc-{row.key}",
+                            optima={"final": optimum} if optimum else None, label=f"online {row.key}")
+        results.append(ConditionResult(row, sweep, mc, mc.statistics({"final": optimum} if optimum else None)))
+
+    changes: list[SpeedChangeResult] = []
+    if speed_changes:
+        for name, (before, after) in SPEED_CHANGES.items():
+            half = scale.change_blocks // 2
+            cfg = condition_config(base, 0.0, before, 100.0, scale.change_blocks)
+            cfg = RunConfig.model_validate({**cfg.model_dump(), "schedule": [
+                {"block": half + 1, "gait_settings": {"hip_angular_velocity_deg_s": after}}]})
+            optima = []
+            for omega in (before, after):
+                key = (0.0, omega, 100.0)
+                if key not in sweeps:
+                    ocfg = condition_config(base, 0.0, omega, 100.0, scale.blocks)
+                    ocfg = ocfg.model_copy(update={"plant_settings": {**ocfg.plant_settings, "cost_noise_std": 0.0}})
+                    sweeps[key] = run_sweep(ctx, ocfg, condition_axes(scale, omega), duration_s=scale.duration_s,
+                                            repeats=scale.repeats, label=f"sweep omega {omega:g}",
+                                            name=f"reproduce-{scale.name}-sweep-slope+0_omega{omega:g}_k100")
+                optima.append(sweeps[key].optimum["cost"] if sweeps[key].optimum else math.nan)
+            windows = MonteCarloResult(cfg, {}).windows()
+            named = {windows[0].label: optima[0], "final": optima[1]}
+            mc = run_montecarlo(ctx, cfg, scale.runs, name=f"reproduce-{scale.name}-speed-{name.replace(' ', '')}",
+                                optima=named, label=f"speed change {name}")
+            changes.append(SpeedChangeResult(name, (before, after), mc, tuple(optima), mc.statistics(named)))
+
+    wall_s = time.perf_counter() - start
+    return write_report(out, scale, results, changes, sweeps, wall_s=wall_s, command=command)
+
+
+# --- the report -----------------------------------------------------------------------------------
+
+
+def _f(x, fmt=".4f") -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def table2_rows(results: list[ConditionResult]) -> list[dict]:
+    out = []
+    for res in results:
+        p, opt = res.paper, res.optimum
+        final = res.stats.get("windows", {}).get("final", {})
+        get = lambda k, s="mean": final.get(k, {}).get(s, math.nan)  # noqa: E731
+        out.append({
+            "slope_deg": p.slope_deg, "omega_deg_s": p.omega_deg_s, "k_gnd_kn_m": p.k_gnd_kn_m,
+            "opt_cost": opt["cost"], "opt_r_deg": opt[R], "opt_p_1e5pa": opt[P],
+            "ss_cost": get("cost"), "ss_cost_std": get("cost", "std"),
+            "ss_r_deg": get(R), "ss_r_std": get(R, "std"), "ss_p_1e5pa": get(P), "ss_p_std": get(P, "std"),
+            "excess_pct": final.get("excess_pct", math.nan),
+            "runs": res.stats.get("runs", 0), "aborted_runs": res.stats.get("aborted_runs", 0),
+            **{f"paper_{k}": v for k, v in asdict(p).items() if k not in ("slope_deg", "omega_deg_s", "k_gnd_kn_m")},
+        })
+    return out
+
+
+def table3_rows(changes: list[SpeedChangeResult]) -> list[dict]:
+    out = []
+    for ch in changes:
+        for (label, w), omega, opt in zip(ch.stats.get("windows", {}).items(), ch.omegas, ch.optima):
+            paper = next(r for r in TABLE3 if r.set_name == ch.name and r.omega_deg_s == omega)
+            out.append({
+                "set": ch.name, "omega_deg_s": omega, "window": f"{w['first_block']}-{w['last_block']}",
+                "cost": w["cost"]["mean"], "cost_std": w["cost"]["std"], "r_deg": w[R]["mean"], "r_std": w[R]["std"],
+                "p_1e5pa": w[P]["mean"], "p_std": w[P]["std"], "optimum_cost": opt,
+                "excess_pct": w.get("excess_pct", math.nan),
+                **{f"paper_{k}": v for k, v in asdict(paper).items() if k not in ("set_name", "omega_deg_s")},
+            })
+    return out
+
+
+def _csv(rows: list[dict]) -> str:
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(v) if isinstance(v, float) and math.isfinite(v) else ("" if isinstance(v, float) else v))
+                    for k, v in r.items()})
+    return buf.getvalue()
+
+
+def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
+    """Plain statements of where our numbers depart from the paper's."""
+    notes = []
+    for r in t2:
+        cond = f"slope {r['slope_deg']:+g} deg, omega {r['omega_deg_s']:g} deg/s, K_gnd {r['k_gnd_kn_m']:g} kN/m"
+        if math.isfinite(r["opt_cost"]):
+            rel = (r["opt_cost"] - r["paper_opt_cost"]) / r["paper_opt_cost"] * 100
+            if abs(rel) > 15:
+                notes.append(f"{cond}: our optimum CoT {r['opt_cost']:.4f} is {rel:+.0f} % from the paper's "
+                             f"{r['paper_opt_cost']:.4f}.")
+            if abs(r["opt_r_deg"] - r["paper_opt_r_deg"]) > 2.0:
+                notes.append(f"{cond}: our optimal stride angle {r['opt_r_deg']:g} deg differs from the paper's "
+                             f"{r['paper_opt_r_deg']:g} deg by more than 2 deg.")
+            if abs(r["opt_p_1e5pa"] - r["paper_opt_p_1e5pa"]) > 1.0:
+                notes.append(f"{cond}: our optimal touchdown pressure {r['opt_p_1e5pa']:g}e5 Pa differs from the "
+                             f"paper's {r['paper_opt_p_1e5pa']:g}e5 Pa by more than 1e5 Pa.")
+        if math.isfinite(r["excess_pct"]) and r["excess_pct"] > max(10.0, 2 * r["paper_excess_pct"]):
+            notes.append(f"{cond}: the online runs end {r['excess_pct']:.1f} % above our optimum "
+                         f"(the paper: {r['paper_excess_pct']:.1f} %).")
+        if r["aborted_runs"]:
+            notes.append(f"{cond}: {r['aborted_runs']} online run(s) aborted after repeated falls.")
+    for r in t3:
+        if math.isfinite(r["excess_pct"]) and r["excess_pct"] > 10:
+            notes.append(f"Table 3 {r['set']} at {r['omega_deg_s']:g} deg/s: {r['excess_pct']:.1f} % above our optimum.")
+    return notes
+
+
+def write_report(out: Path, scale: Scale, results: list[ConditionResult], changes: list[SpeedChangeResult],
+                 sweeps: dict, *, wall_s: float, command: str) -> Path:
+    from .plots import cost_bands, heatmap, optimum_trends
+
+    t2, t3 = table2_rows(results), table3_rows(changes)
+    atomic_write_text(out / "table2.csv", _csv(t2))
+    if t3:
+        atomic_write_text(out / "table3.csv", _csv(t3))
+    figures = []
+    main = next((r for r in results if (r.paper.slope_deg, r.paper.omega_deg_s, r.paper.k_gnd_kn_m) == (0, 105, 100)),
+                None)
+    if main is not None:
+        trajectories = [{R: r["values"][R], P: r["values"][P]} for r in main.montecarlo.complete_runs[:10]]
+        heatmap(main.sweep, out / "figure3_heatmap.png", trajectories=trajectories,
+                title="Figure 3: CoT, flat 100 kN/m uneven ground, 105 deg/s (online runs overlaid)")
+        figures.append(("Figure 3 (with Figure 7-style online trajectories)", "figure3_heatmap.png"))
+    flat = {r.paper.omega_deg_s: r for r in results if r.paper.slope_deg == 0 and r.paper.k_gnd_kn_m == 100}
+    if flat:
+        optimum_trends(t2, out / "figure4_optima.png")
+        figures.append(("Figure 4: optimum values vs speed and ground stiffness", "figure4_optima.png"))
+        series = {f"{w:g} deg/s": flat[w].montecarlo.costs() for w in sorted(flat) if flat[w].montecarlo.complete_runs}
+        optima = {f"{w:g} deg/s": flat[w].optimum["cost"] for w in sorted(flat)}
+        cost_bands(series, out / "figure5_cost.png", optima=optima,
+                   title="Figure 5: mean CoT of the online runs, flat 100 kN/m, +-1 std")
+        figures.append(("Figure 5", "figure5_cost.png"))
+    for ch in changes:
+        if not ch.montecarlo.complete_runs:
+            continue
+        fname = f"figure6_{ch.name.replace(' ', '')}.png"
+        half = ch.montecarlo.windows()[0].last + 1
+        label = f"{ch.omegas[0]:g} -> {ch.omegas[1]:g} deg/s"
+        cost_bands({label: ch.montecarlo.costs()}, out / fname, optima={label: ch.optima[0]},
+                   optima_after={label: ch.optima[1]}, change_block=half,
+                   title=f"Figure 6 ({ch.name}): speed change at block {half}")
+        figures.append((f"Figure 6, {ch.name}", fname))
+
+    lines = [
+        "# Reproduction of Aboufazeli et al. (2023), Tables 2-3 and Figures 3-6",
+        "",
+        f"On adaptix's UPed simulation (DART), scale **{scale.name}**: {scale.runs} online runs per condition of "
+        f"{scale.blocks} blocks ({scale.change_blocks} for the speed changes); sweep grid {scale.r_step_deg:g} deg x "
+        f"{scale.p_step_1e5pa:g}e5 Pa, {scale.duration_s:g} s simulated per point. The paper: 50 runs of 300 "
+        "blocks, a 0.25 deg x 0.25e5 Pa grid of 3-minute simulations.",
+        "",
+        f"- command: `{command}`" if command else "",
+        f"- date: {_dt.date.today().isoformat()}; wall time {wall_s / 60:.1f} min on {platform.machine()} "
+        f"({platform.python_version()}); versions: "
+        + ", ".join(f"{k} {v}" for k, v in package_versions().items()),
+        "- tables as CSV beside this file: `table2.csv`, `table3.csv`",
+        "",
+        "## Table 2: optimum (sweep) and steady state of online learning (last 100 blocks, all runs)",
+        "",
+        "Each cell: **ours** / paper. Pressures in 1e5 Pa.",
+        "",
+        "| slope (deg) | omega (deg/s) | K_gnd (kN/m) | opt CoT | opt r (deg) | opt P_td | SS CoT | SS r (deg) "
+        "| SS P_td | excess % |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in t2:
+        lines.append(
+            f"| {r['slope_deg']:+g} | {r['omega_deg_s']:g} | {r['k_gnd_kn_m']:g} "
+            f"| **{_f(r['opt_cost'])}** / {r['paper_opt_cost']:.4f} "
+            f"| **{_f(r['opt_r_deg'], 'g')}** / {r['paper_opt_r_deg']:g} "
+            f"| **{_f(r['opt_p_1e5pa'], 'g')}** / {r['paper_opt_p_1e5pa']:g} "
+            f"| **{_f(r['ss_cost'])} ± {_f(r['ss_cost_std'])}** / {r['paper_ss_cost']:.4f} ± {r['paper_ss_cost_std']:.4f} "
+            f"| **{_f(r['ss_r_deg'], '.2f')} ± {_f(r['ss_r_std'], '.2f')}** / {r['paper_ss_r_deg']:.2f} ± {r['paper_ss_r_std']:.2f} "
+            f"| **{_f(r['ss_p_1e5pa'], '.2f')} ± {_f(r['ss_p_std'], '.2f')}** / {r['paper_ss_p_1e5pa']:.2f} ± {r['paper_ss_p_std']:.2f} "
+            f"| **{_f(r['excess_pct'], '.1f')}** / {r['paper_excess_pct']:.1f} |")
+    if t3:
+        lines += ["", "## Table 3: speed changes after half the run (100 blocks before the change; last 100 blocks)",
+                  "", "| set | omega (deg/s) | blocks | CoT | r (deg) | P_td (1e5 Pa) | excess % over our optimum |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        for r in t3:
+            lines.append(
+                f"| {r['set']} | {r['omega_deg_s']:g} | {r['window']} "
+                f"| **{_f(r['cost'])} ± {_f(r['cost_std'])}** / {r['paper_cost']:.4f} ± {r['paper_cost_std']:.4f} "
+                f"| **{_f(r['r_deg'], '.2f')} ± {_f(r['r_std'], '.2f')}** / {r['paper_r_deg']:.2f} ± {r['paper_r_std']:.2f} "
+                f"| **{_f(r['p_1e5pa'], '.2f')} ± {_f(r['p_std'], '.2f')}** / {r['paper_p_1e5pa']:.2f} ± {r['paper_p_std']:.2f} "
+                f"| {_f(r['excess_pct'], '.1f')} |")
+    lines += ["", "## Figures", ""]
+    for title, fname in figures:
+        lines += [f"### {title}", "", f"![{title}]({fname})", ""]
+    for key, sweep in sorted(sweeps.items()):
+        if sweep.minima:
+            lines.append(f"- minima of the sweep at slope {key[0]:+g}, omega {key[1]:g}, K_gnd {key[2]:g}: "
+                         + "; ".join(f"{m['cost']:.4f} at ({m[R]:g} deg, {m[P]:g}e5 Pa)" for m in sweep.minima[:4]))
+    notes = disagreements(t2, t3)
+    lines += ["", "## Where our simulation disagrees with the paper", ""]
+    lines += [f"- {n}" for n in notes] or ["- no departure beyond the thresholds (15 % in optimum CoT, 2 deg, 1e5 Pa)."]
+    lines += ["", "The thresholds above are this report's; docs/uped.md explains the model choices behind the "
+              "differences. Nothing was tuned to make these numbers look like the paper's.", ""]
+    atomic_write_text(out / "report.md", "\n".join(line for line in lines if line is not None) + "\n")
+    return out / "report.md"

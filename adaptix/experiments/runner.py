@@ -1,0 +1,67 @@
+"""Experiments on a run store through an injected executor.
+
+Every experiment is a set of work units (one grid point, one online run).
+Finished units live in the store, so an interrupted experiment continues
+with ``resume=True``, computes no finished unit again, and ends with exactly
+the numbers of an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from ..config import RunConfig
+from ..execution import run_units
+from ..store import RunStore
+from .montecarlo import MonteCarloResult, montecarlo_units
+from .sweep import GridAxis, SweepResult, sweep_units
+from .units import online_run_unit, sweep_point_unit
+
+Progress = Callable[[str, int, int], None]  # (label, done, total)
+
+
+@dataclass
+class ExperimentContext:
+    """Where an experiment's units run and where their results go."""
+
+    store: RunStore
+    executor: cf.Executor
+    resume: bool = False
+    progress: Progress | None = None
+
+    def _progress(self, label: str):
+        if self.progress is None:
+            return None
+        return lambda done, total: self.progress(label, done, total)
+
+
+def run_sweep(ctx: ExperimentContext, config: RunConfig, axes: Sequence[GridAxis], *, duration_s: float,
+              repeats: int = 1, warmup_blocks: int = 1, name: str | None = None,
+              label: str = "sweep") -> SweepResult:
+    """Mean CoT at every grid point, its minima recorded in the store."""
+    units = sweep_units(config, axes, duration_s, repeats, warmup_blocks)
+    identity = {"run": config.model_dump(mode="json"), "axes": {a.name: list(a.values) for a in axes},
+                "duration_s": duration_s, "repeats": repeats, "warmup_blocks": warmup_blocks}
+    exp_id, _ = ctx.store.open_experiment("sweep", name or f"sweep-{config.plant}", identity, config.seed,
+                                          resume=ctx.resume)
+    results = run_units(units, sweep_point_unit, ctx.executor, ctx.store, exp_id, ctx._progress(label))
+    result = SweepResult(list(axes), [results[k] for k in units], exp_id)  # grid order
+    ctx.store.set_statistics(exp_id, {"minima": result.find_minima()})
+    ctx.store.set_status(exp_id, "complete")
+    return result
+
+
+def run_montecarlo(ctx: ExperimentContext, config: RunConfig, runs: int, *, name: str | None = None,
+                   optima: dict[str, float] | None = None, label: str = "montecarlo") -> MonteCarloResult:
+    """``runs`` independent seeded online runs; Sec. 4.1.3 statistics in the store."""
+    units = montecarlo_units(config, runs)
+    identity = {"run": config.model_dump(mode="json"), "runs": runs}
+    exp_id, _ = ctx.store.open_experiment("montecarlo", name or f"montecarlo-{config.plant}", identity,
+                                          config.seed, resume=ctx.resume)
+    results = run_units(units, online_run_unit, ctx.executor, ctx.store, exp_id, ctx._progress(label))
+    result = MonteCarloResult(config, results, exp_id)
+    ctx.store.set_statistics(exp_id, result.statistics(optima))
+    ctx.store.set_status(exp_id, "complete")
+    return result

@@ -1,0 +1,87 @@
+"""Statistics exactly as the paper defines them (Sec. 4.1.3).
+
+Steady state: the last 100 blocks of each run. Reported mean: over those
+blocks and all runs. Reported standard deviation: the square root of the mean
+of the per-run variances (each run's variance over its own window). Variances
+and the per-block spread across runs use the N - 1 normalisation, as MATLAB's
+``var``/``std`` (the paper's tool) do by default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    mean: float
+    std: float
+    runs: int
+    window: tuple[int, int]  # 1-based first and last block, inclusive
+
+    def as_dict(self) -> dict:
+        return {"mean": self.mean, "std": self.std, "runs": self.runs, "window": list(self.window)}
+
+
+def steady_state(series: np.ndarray, first_block: int, last_block: int) -> SteadyState:
+    """Steady-state statistics of ``series`` (runs x blocks, block 1 in column 0)
+    over blocks ``first_block`` .. ``last_block`` (1-based, inclusive)."""
+    series = np.asarray(series, dtype=float)
+    if series.ndim != 2:
+        raise ValueError("series must be runs x blocks")
+    if not 1 <= first_block <= last_block <= series.shape[1]:
+        raise ValueError(f"window {first_block}-{last_block} is outside blocks 1-{series.shape[1]}")
+    window = series[:, first_block - 1:last_block]
+    per_run_var = window.var(axis=1, ddof=1) if window.shape[1] > 1 else np.zeros(window.shape[0])
+    return SteadyState(float(window.mean()), float(np.sqrt(per_run_var.mean())), series.shape[0],
+                       (first_block, last_block))
+
+
+def last_window(series: np.ndarray, blocks: int = 100) -> SteadyState:
+    """The paper's steady state: the last ``blocks`` blocks."""
+    n = np.asarray(series).shape[1]
+    return steady_state(series, max(1, n - blocks + 1), n)
+
+
+def per_block_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard deviation across runs at every block (Figure 5's line and band)."""
+    series = np.asarray(series, dtype=float)
+    std = series.std(axis=0, ddof=1) if series.shape[0] > 1 else np.zeros(series.shape[1])
+    return series.mean(axis=0), std
+
+
+def excess_pct(steady_cost: float, optimum_cost: float) -> float:
+    """Table 2's last column: (SS(CoT) - opt(CoT)) / opt(CoT) x 100 %."""
+    return (steady_cost - optimum_cost) / optimum_cost * 100.0
+
+
+def local_minima(values: np.ndarray) -> list[tuple[int, ...]]:
+    """Indices of the grid's local minima: points no higher than any neighbour
+    (all 3^n - 1 offsets) and lower than at least one; NaN points never qualify.
+    The global minimum is among them."""
+    v = np.asarray(values, dtype=float)
+    # Padding and NaN points are absent neighbours: they neither block nor make a minimum.
+    padded = np.pad(v, 1, mode="constant", constant_values=np.nan)
+    no_higher = np.isfinite(v)
+    lower_somewhere = np.zeros(v.shape, dtype=bool)
+    for offset in np.ndindex(*(3,) * v.ndim):
+        if all(o == 1 for o in offset):
+            continue
+        shifted = padded[tuple(slice(o, o + s) for o, s in zip(offset, v.shape))]
+        present = np.isfinite(shifted)
+        no_higher &= ~present | (v <= shifted)
+        lower_somewhere |= present & (v < shifted)
+    found = np.argwhere(no_higher & lower_somewhere)
+    order = np.argsort([v[tuple(i)] for i in found], kind="stable")
+    return [tuple(int(k) for k in found[j]) for j in order]
+
+
+def stack_runs(runs: Sequence[Sequence[float]]) -> np.ndarray:
+    """Runs of equal length as a runs x blocks array."""
+    lengths = {len(r) for r in runs}
+    if len(lengths) != 1:
+        raise ValueError(f"runs have different lengths: {sorted(lengths)}")
+    return np.asarray(runs, dtype=float)

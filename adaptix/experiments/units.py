@@ -1,0 +1,104 @@
+"""Work units: pure, picklable functions of a plain spec, run in any worker.
+
+A unit's result depends only on its spec (which carries its seeds), never on
+the executor, the worker or the order units finish in.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..config import RunConfig, resolve
+from ..execution import UnitResult
+from ..loop import BlockRow, RunAborted, derived_seed, run_online, told_rows
+from ..store import block_row_to_dict
+
+
+def online_run_unit(spec: dict[str, Any]) -> UnitResult:
+    """One online run: ``spec = {"config": RunConfig as JSON}``.
+
+    Result: ``{"aborted": reason or None, "costs": told cost per block,
+    "values": {name: value per block}}``; every block attempt goes to the
+    store's block table.
+    """
+    config = RunConfig.model_validate(spec["config"])
+    setup = resolve(config)
+    rows: list[BlockRow] = []
+    aborted = None
+    with setup.plant:
+        try:
+            run_online(setup, on_row=rows.append)
+        except RunAborted as exc:  # the robot kept falling: keep the run, flagged
+            aborted = str(exc)
+    told = told_rows(rows)
+    result = {
+        "aborted": aborted,
+        "costs": [r.told_cost for r in told],
+        "values": {name: [r.values[name] for r in told] for name in setup.space.names},
+    }
+    return UnitResult(result, [block_row_to_dict(r) for r in rows])
+
+
+def sweep_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
+    """The mean CoT at one grid point with the parameters held fixed.
+
+    ``spec = {"config": RunConfig JSON, "point": {name: working value},
+    "duration_s": simulated time per repeat, "repeats": int, "warmup_blocks": int}``.
+    Each repeat restarts the plant with seed ``derived_seed(config.seed, repeat)``
+    (the same seeds at every point: common random numbers make neighbouring
+    points comparable), walks ``warmup_blocks`` uncounted blocks, then blocks
+    until ``duration_s`` of counted walking. A fall restarts the repeat's walk
+    with the next derived seed and is counted in ``invalid_blocks``.
+    """
+    config = RunConfig.model_validate(spec["config"])
+    point = {k: float(v) for k, v in spec["point"].items()}
+    setup = resolve(config, build_adapter=False)
+    unknown = sorted(set(point) - set(setup.all_specs))
+    if unknown:
+        setup.close()
+        raise ValueError(f"sweep point names unknown parameters {unknown}; declared: {sorted(setup.all_specs)}")
+    # A sweep may visit points outside the adaptation bounds: no adapter checks them here.
+    values = {**setup.fixed, **setup.space.initial(), **point}
+    values_si = {n: v * setup.all_specs[n].si_per_unit for n, v in values.items()}
+    duration_s = float(spec.get("duration_s", 180.0))
+    costs: list[float] = []
+    velocities: list[float] = []
+    invalid = 0
+    with setup.plant:
+        for repeat in range(int(spec.get("repeats", 1))):
+            setup.plant.reset(derived_seed(config.seed, repeat))
+            walked_s, warmup = 0.0, int(spec.get("warmup_blocks", 1))
+            restarts = 0
+            while walked_s < duration_s:
+                record = setup.plant.run_block(setup.gait, values_si, config.strides_per_block)
+                cost = math.nan
+                if record.valid:
+                    try:
+                        cost = setup.metric.evaluate(record)
+                    except ValueError:
+                        record.valid = False
+                if not record.valid:
+                    invalid += 1
+                    restarts += 1
+                    if restarts > 3:  # this point does not walk: no cost
+                        break
+                    setup.plant.reset(derived_seed(config.seed, repeat, restarts))
+                    warmup = int(spec.get("warmup_blocks", 1))
+                    continue
+                if warmup > 0:
+                    warmup -= 1
+                    continue
+                costs.append(cost)
+                velocities.append(record.mean_forward_velocity_m_s)
+                walked_s += record.duration_s if math.isfinite(record.duration_s) else 1.0
+    return {
+        "point": point,
+        "mean_cost": float(np.mean(costs)) if costs else None,
+        "cost_std": float(np.std(costs, ddof=1)) if len(costs) > 1 else None,
+        "blocks": len(costs),
+        "invalid_blocks": invalid,
+        "mean_velocity_m_s": float(np.nanmean(velocities)) if velocities and np.isfinite(velocities).any() else None,
+    }
