@@ -69,7 +69,7 @@ class RunConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    plant: str = "landscape"
+    plant: str = "uped"
     gait: str | None = "trot"
     adapter: str = "sgd-tanh"
     metric: str | None = Field(default=None, description="default: the plant's own default metric")

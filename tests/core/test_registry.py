@@ -72,3 +72,13 @@ def test_unknown_name_lists_available():
     reg = build_registry(entry_point_group="adaptix-none")
     with pytest.raises(UnknownNameError, match="unknown adapter 'sgd-tahn'; available: cyclic-sgd, sgd-sign, sgd-tanh"):
         reg.get("adapters", "sgd-tahn")
+
+
+def test_shipped_plugins_load_from_entry_points():
+    from adaptix.registry import default_registry
+
+    reg = default_registry()
+    assert not reg.problems, reg.problems
+    assert reg.get("plants", "uped").plugin == "uped" and reg.get("plants", "uped").distribution.startswith("adaptix ")
+    assert {"uped", "uped-hardware", "landscape"} <= set(reg.names("plants"))
+    assert {"trot", "bound", "pace"} <= set(reg.names("gaits"))

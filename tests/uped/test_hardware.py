@@ -24,7 +24,7 @@ from adaptix.metrics import ElectricalCoT
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import Gait, Plant, Settings
 from adaptix.records import BlockRecord, MotorConstants
-from adaptix_uped.hardware import TOUCHDOWN_PRESSURE, HardwarePlant
+from adaptix_uped.hardware import UPED_LOOPBACK, HardwarePlant, robot_parameters
 from adaptix_uped.link import NoHardwareError, NoHardwareLink, RealTimeLink, RobotError
 from adaptix_uped.link_protocol import (
     Ack,
@@ -45,7 +45,7 @@ from adaptix_uped.link_protocol import (
     decode_body,
     encode_frame,
 )
-from adaptix_uped.loopback import LoopbackLink, gait_wire_name
+from adaptix_uped.loopback import LoopbackLink, gait_wire_name, resolve_factory
 
 MOTOR = MotorConstants(resistance_ohm=2.1, torque_constant_nm_per_a=0.026, gear_ratio=51.0)
 MASS_KG = 8.2
@@ -98,14 +98,15 @@ class FakePlant(Plant):
         self.reset(0)
 
     def parameters(self):
-        return [TOUCHDOWN_PRESSURE]
+        return robot_parameters()
 
     def reset(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
 
     def run_block(self, gait, values_si, n_strides=5) -> BlockRecord:
         how = self.settings.misbehave
-        if how == "freeze":  # the whole target stops: no heartbeat, socket stays open
+        if how == "freeze":  # mid-block the whole target stops: no heartbeat, socket stays open
+            time.sleep(0.2)
             os.kill(os.getpid(), signal.SIGSTOP)
         if how == "crash":
             os._exit(3)
@@ -138,7 +139,15 @@ class FakePlant(Plant):
         )
 
 
-VALUES_SI = {"touchdown_pressure": 4.5e5, "stride_angle": math.radians(14.0)}
+ROBOT_NAMES = [s.name for s in robot_parameters()]
+KNEE_SI = {s.name: s.initial * s.si_per_unit for s in robot_parameters() if s.name != "touchdown_pressure"}
+VALUES_SI = {"touchdown_pressure": 4.5e5, "stride_angle": math.radians(14.0), **KNEE_SI}
+
+
+def values(**changes) -> dict:
+    """VALUES_SI with some values changed; None removes one."""
+    out = {**VALUES_SI, **changes}
+    return {k: v for k, v in out.items() if v is not None}
 
 
 def loopback_settings(**plant_settings) -> dict:
@@ -146,7 +155,7 @@ def loopback_settings(**plant_settings) -> dict:
         "link": "loopback",
         "heartbeat_timeout_s": 0.3,
         "block_timeout_s": 10.0,
-        "command_timeout_s": 2.0,
+        "command_timeout_s": 1.0,
         "loopback": {"plant": f"{__name__}:FakePlant", "plant_settings": plant_settings},
     }
 
@@ -186,11 +195,18 @@ def test_no_hardware_link_fails_on_connect_saying_how_to_configure_one():
         plant.run_block(FakeGait(), VALUES_SI, 5)
 
 
-def test_settings_refuse_incomplete_links():
+def test_hardware_plant_declares_the_simulated_upeds_parameters_and_links_default_sensibly():
+    from adaptix_uped.plant import UPedPlant
+
+    with UPedPlant() as simulated:
+        assert robot_parameters() == simulated.parameters()
+    assert "touchdown_pressure" in ROBOT_NAMES
     with pytest.raises(ValueError, match="needs a port"):
         HardwarePlant({"link": "tcp"})
-    with pytest.raises(ValueError, match="needs a loopback spec"):
-        HardwarePlant({"link": "loopback"})
+    loopback = HardwarePlant({"link": "loopback"})
+    assert loopback.settings.loopback.plant == UPED_LOOPBACK["plant"]
+    assert not loopback.faults_latch  # a simulation may walk on after a fault
+    assert HardwarePlant({"link": "tcp", "port": 5000}).faults_latch  # a real robot may not
 
 
 # ------------------------------------------------------------------ bounds before link
@@ -209,7 +225,7 @@ class RecordingLink(RealTimeLink):
             motor=MotorConstantsMessage(resistance_ohm=2.1, torque_constant_nm_per_a=0.026, gear_ratio=51.0),
             n_motors=2,
             sample_period_s=0.01,
-            parameters=["touchdown_pressure"],
+            parameters=ROBOT_NAMES,
         )
 
     def close(self):
@@ -246,12 +262,12 @@ class RecordingLink(RealTimeLink):
 @pytest.mark.parametrize(
     "values_si, expected",
     [
-        ({"touchdown_pressure": 10.5e5, "stride_angle": math.radians(14)}, r"touchdown_pressure = 10.5 1e5 Pa .*\[2, 10\]"),
-        ({"touchdown_pressure": 1.5e5, "stride_angle": math.radians(14)}, r"touchdown_pressure = 1.5 1e5 Pa .*\[2, 10\]"),
-        ({"touchdown_pressure": 4e5, "stride_angle": math.radians(30)}, r"stride_angle = 30 deg .*\[10, 25\] deg"),
-        ({"touchdown_pressure": float("nan"), "stride_angle": math.radians(14)}, r"touchdown_pressure = nan"),
-        ({"touchdown_pressure": 4e5, "stride_angle": math.radians(14), "knee_gain": 1.0}, r"undeclared .*knee_gain"),
-        ({"touchdown_pressure": 4e5}, r"missing parameter values: stride_angle"),
+        (values(touchdown_pressure=10.5e5), r"touchdown_pressure = 10.5 1e5 Pa .*\[2, 10\] 1e5 Pa"),
+        (values(touchdown_pressure=1.5e5), r"touchdown_pressure = 1.5 1e5 Pa .*\[2, 10\]"),
+        (values(stride_angle=math.radians(30)), r"stride_angle = 30 deg .*\[10, 25\] deg"),
+        (values(touchdown_pressure=float("nan")), r"touchdown_pressure = nan"),
+        (values(knee_gain=1.0), r"undeclared .*knee_gain"),
+        (values(stride_angle=None), r"missing parameter values: stride_angle"),
     ],
 )
 def test_commands_outside_bounds_never_reach_the_link(values_si, expected):
@@ -268,10 +284,20 @@ def test_settings_bounds_narrow_the_envelope_and_unknown_bounds_are_refused():
     plant = HardwarePlant({"bounds": {"touchdown_pressure": (3.0, 6.0)}}, link=link)
     assert plant.parameters()[0].upper == 6.0
     with pytest.raises(ValueError, match=r"touchdown_pressure = 7 1e5 Pa .*\[3, 6\]"):
-        plant.run_block(FakeGait(), {"touchdown_pressure": 7e5, "stride_angle": math.radians(14)})
+        plant.run_block(FakeGait(), values(touchdown_pressure=7e5))
     with pytest.raises(ValueError, match="neither the robot nor the gait has: stride_angel"):
         HardwarePlant({"bounds": {"stride_angel": (10.0, 20.0)}}, link=link).run_block(FakeGait(), VALUES_SI)
+    plant.update_settings(bounds={"stride_angle": (10.0, 12.0)})
+    with pytest.raises(ValueError, match=r"stride_angle = 14 deg .*\[10, 12\] deg"):
+        plant.run_block(FakeGait(), VALUES_SI)
+    assert plant.link is link
     assert link.calls == []
+
+
+def test_changed_link_settings_take_a_new_link():
+    plant = HardwarePlant({"link": "tcp", "port": 5000})
+    plant.update_settings(port=5001, heartbeat_timeout_s=0.2)
+    assert (plant.link.port, plant.link.heartbeat_period_s, plant.link.host_watchdog_s) == (5001, 0.05, 0.2)
 
 
 def test_values_inside_bounds_are_sent_in_si_and_the_record_built_from_speed_samples():
@@ -318,6 +344,17 @@ def test_frames_round_trip_and_malformed_bodies_are_named():
         decode_body(frame[4:], from_target=True)
 
 
+def test_factories_resolve_from_import_paths_and_registry_names():
+    from adaptix_gaits.trot import TrotGait
+
+    assert resolve_factory(f"{__name__}:FakePlant", "plants") is FakePlant
+    assert resolve_factory("adaptix_gaits.trot:TrotGait") is TrotGait
+    assert resolve_factory("trot", "gaits") is TrotGait
+    assert resolve_factory(FakePlant) is FakePlant
+    with pytest.raises(ValueError, match="not an import path"):
+        resolve_factory("FakePlant")
+
+
 # ------------------------------------------------------------------- loopback process
 
 
@@ -348,8 +385,29 @@ def test_loopback_end_to_end_gives_the_served_plants_record_and_cost():
     assert metric.evaluate(got[0]) != metric.evaluate(got[1])  # the noise differs: blocks are really walked
 
 
+def test_loopback_serves_the_simulated_uped_by_default():
+    from adaptix_gaits.trot import TrotGait
+    from adaptix_uped.plant import UPedPlant
+
+    gait = TrotGait()
+    walk = values(stride_angle=math.radians(13.5), touchdown_pressure=4e5)
+    with UPedPlant() as simulated:
+        simulated.reset(3)
+        want = simulated.run_block(gait, walk, 1)
+    with HardwarePlant({"link": "loopback"}) as plant:
+        plant.reset(3)
+        got = plant.run_block(gait, walk, 1)
+    assert got.valid == want.valid and got.invalid_reason == want.invalid_reason
+    np.testing.assert_array_equal(got.motor_current_a, want.motor_current_a)
+    np.testing.assert_array_equal(got.joint_velocity_rad_s, want.joint_velocity_rad_s)
+    assert got.motor_current_a.shape[1] == 4
+    assert got.motor == want.motor and got.total_mass_kg == want.total_mass_kg
+    np.testing.assert_equal(got.mean_forward_velocity_m_s, want.mean_forward_velocity_m_s)
+    assert got.cost_noise == 0.0
+
+
 def test_a_frozen_target_ends_the_block_on_heartbeat_and_latches_the_fault():
-    plant = HardwarePlant(loopback_settings(misbehave="freeze"))
+    plant = HardwarePlant({**loopback_settings(misbehave="freeze"), "latch_faults": True})
     try:
         plant.reset(0)
         pid = served_pid(plant)
@@ -363,6 +421,11 @@ def test_a_frozen_target_ends_the_block_on_heartbeat_and_latches_the_fault():
         assert_gone(pid)
         with pytest.raises(RuntimeError, match="fault is latched"):
             plant.run_block(FakeGait(), VALUES_SI, 2)
+        with pytest.raises(RuntimeError, match="fault is latched"):
+            plant.reset(1)  # an online loop's retry cannot re-arm a latched robot
+        plant.clear_fault()
+        plant.reset(1)
+        assert served_pid(plant) != pid
     finally:
         plant.close()
 
@@ -371,9 +434,12 @@ def test_a_crashed_target_gives_an_invalid_block_and_a_safe_state_attempt():
     with HardwarePlant(loopback_settings(misbehave="crash")) as plant:
         plant.reset(0)
         record = plant.run_block(FakeGait(), VALUES_SI, 2)
+        # Unlatched (loopback): the next block starts a fresh target, which crashes again.
+        again = plant.run_block(FakeGait(), VALUES_SI, 2)
     assert not record.valid
     assert "lost the robot's heartbeat in block 1: connection closed" in record.invalid_reason
-    assert len(plant.safe_state_events) == 1 and not plant.safe_state_events[0].acknowledged
+    assert "lost the robot's heartbeat in block 2" in again.invalid_reason
+    assert len(plant.safe_state_events) == 2 and not plant.safe_state_events[0].acknowledged
 
 
 def test_an_overrunning_block_times_out_and_the_target_acknowledges_the_safe_state():
@@ -403,11 +469,11 @@ def test_the_target_checks_bounds_itself_and_stops_when_the_host_falls_silent():
     link = LoopbackLink(spec, heartbeat_period_s=0.05, host_watchdog_s=0.3)
     try:
         described = link.connect()
-        assert described.n_motors == N_MOTORS and described.parameters == ["touchdown_pressure"]
+        assert described.n_motors == N_MOTORS and described.parameters == ROBOT_NAMES
         gait = gait_wire_name(FakeGait())
         # A host that skipped its own check still cannot command out-of-bounds values.
         with pytest.raises(RobotError, match="touchdown_pressure.*outside"):
-            link.send_command(gait, {}, {"touchdown_pressure": 12e5, "stride_angle": math.radians(14)})
+            link.send_command(gait, {}, values(touchdown_pressure=12e5))
         link.send_command(gait, {}, VALUES_SI)
         link.start_block(1, 2)
         channel = link._require()  # now stay silent: no host heartbeats
@@ -445,7 +511,7 @@ class RogueTarget:
             motor=MotorConstantsMessage(resistance_ohm=2.1, torque_constant_nm_per_a=0.026, gear_ratio=51.0),
             n_motors=N_MOTORS,
             sample_period_s=0.002,
-            parameters=["touchdown_pressure"],
+            parameters=ROBOT_NAMES,
         )
         try:
             while True:

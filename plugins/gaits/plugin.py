@@ -1,0 +1,11 @@
+"""Registers the built-in gaits with adaptix."""
+
+from adaptix.hooks import hookimpl
+
+from .trot import TrotGait
+from .two_beat import BoundGait, PaceGait
+
+
+@hookimpl
+def adaptix_gaits():
+    return {"trot": TrotGait, "bound": BoundGait, "pace": PaceGait}

@@ -1,0 +1,80 @@
+"""The UPed description: the URDF plus the pydantic-validated TOML of what URDF cannot hold."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from adaptix_robots import robot_dir
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class KneeSpec(_Strict):
+    """Passive knee/elbow torsional spring (paper Sec. 3.1)."""
+
+    stiffness_nm_per_rad: float = Field(gt=0)
+    rest_flexion_rad: float
+    damping_nms_per_rad: float = Field(ge=0)
+
+
+class PistonSpec(_Strict):
+    """Pneumatic piston plus linear spring of Eq. 1."""
+
+    area_m2: float = Field(gt=0)
+    chamber_length_m: float = Field(gt=0)
+    linear_spring_n_per_m: float = Field(ge=0)
+    atmospheric_pressure_pa: float = Field(gt=0)
+    stroke_m: float = Field(gt=0)
+    damping_ns_per_m: float = Field(ge=0)
+    hard_stop_stiffness_n_per_m: float = Field(gt=0)
+    hard_stop_damping_ns_per_m: float = Field(ge=0)
+
+
+class MotorSpec(_Strict):
+    """Hip/shoulder DC motor and gearbox (Eq. 5)."""
+
+    resistance_ohm: float = Field(gt=0)
+    torque_constant_nm_per_a: float = Field(gt=0)
+    gear_ratio: float = Field(gt=0)
+    current_limit_a: float = Field(gt=0)
+    torque_limit_nm: float = Field(gt=0)
+
+
+class ControllerSpec(_Strict):
+    """Hip PID (current command) at the controller sample period."""
+
+    sample_period_s: float = Field(gt=0)
+    kp_a_per_rad: float = Field(ge=0)
+    ki_a_per_rad_s: float = Field(ge=0)
+    kd_a_s_per_rad: float = Field(ge=0)
+    integral_limit_a: float = Field(ge=0)
+
+
+class ContactSpec(_Strict):
+    friction_coefficient: float = Field(gt=0)
+
+
+class UPedDescription(_Strict):
+    """Everything in uped.toml."""
+
+    knee: KneeSpec
+    piston: PistonSpec
+    motor: MotorSpec
+    controller: ControllerSpec
+    contact: ContactSpec
+
+
+def urdf_path(robot: str = "uped") -> Path:
+    return robot_dir(robot) / f"{robot}.urdf"
+
+
+def load_description(path: Path | None = None) -> UPedDescription:
+    """Parse and validate the TOML (default: robots/uped/uped.toml)."""
+    path = path or robot_dir("uped") / "uped.toml"
+    with open(path, "rb") as f:
+        return UPedDescription.model_validate(tomllib.load(f))

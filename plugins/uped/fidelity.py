@@ -1,0 +1,116 @@
+"""Fidelity figures of the simulated UPed (issue #3, section 5), as printed in docs/uped.md.
+
+    python -m adaptix_uped.fidelity speeds            # V and CoT at the paper's three omegas
+    python -m adaptix_uped.fidelity grid --omega 105  # coarse CoT grid over (r, P_td)
+    python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
+
+Each point: reset(seed), one 5-stride block to walk in, then ``--blocks`` 5-stride blocks
+whose noiseless CoT (Eqs. 4-5) and velocity are averaged, over ``--seeds`` seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from adaptix.metrics import ElectricalCoT
+
+PAPER_POINTS = ((70.0, 13.5, 2.0e5, 0.30), (105.0, 15.0, 2.5e5, 0.44), (140.0, 18.0, 2.75e5, 0.65))
+
+
+def evaluate(r_deg: float, p_pa: float, omega_deg_s: float = 105.0, blocks: int = 2,
+             seeds: Sequence[int] = (0,), **settings) -> dict[str, float]:
+    """Mean noiseless CoT, velocity, swing-contact share and pitch range at one point."""
+    from adaptix_gaits.trot import TrotGait
+
+    from .plant import UPedPlant
+
+    metric = ElectricalCoT()
+    gait = TrotGait({"hip_angular_velocity_deg_s": omega_deg_s})
+    plant = UPedPlant({"cost_noise_std": 0.0, **settings})
+    values = {s.name: s.initial * s.si_per_unit for s in plant.parameters()}
+    values.update(stride_angle=math.radians(r_deg), touchdown_pressure=p_pa)
+    cots, speeds, shares, pitch, swing_force = [], [], [], [], []
+    invalid = ""
+    for seed in seeds:
+        plant.reset(seed)
+        records = [plant.run_block(gait, values, 5) for _ in range(blocks + 1)][1:]
+        for rec in records:
+            if not rec.valid:
+                invalid = rec.invalid_reason
+                break
+            cots.append(metric.compute(rec) if rec.mean_forward_velocity_m_s > 0 else math.nan)
+            speeds.append(rec.mean_forward_velocity_m_s)
+            shares.append(rec.extras["swing_contact_share"])
+            pitch.append(rec.extras["pitch_range_deg"])
+            swing_force.append(rec.extras["swing_mean_normal_force_n"])
+    if invalid:
+        return {"cot": math.nan, "velocity": math.nan, "swing_contact_share": math.nan, "pitch_range_deg": math.nan,
+                "swing_normal_force_n": math.nan, "invalid": invalid}
+    return {"cot": float(np.mean(cots)), "velocity": float(np.mean(speeds)),
+            "swing_contact_share": float(np.mean(shares)), "pitch_range_deg": float(np.max(pitch)),
+            "swing_normal_force_n": float(np.mean(swing_force)), "invalid": ""}
+
+
+def _speeds(args) -> None:
+    print("| omega (deg/s) | r (deg) | P_td (Pa) | V (m/s) | paper V | CoT | swing contact | swing foot N | pitch range (deg) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for omega, r, p, paper in PAPER_POINTS:
+        e = evaluate(r, p, omega, args.blocks, args.seeds)
+        print(f"| {omega:.0f} | {r} | {p:.3g} | {e['velocity']:.3f} | {paper} | {e['cot']:.3f} | "
+              f"{e['swing_contact_share']:.2f} | {e['swing_normal_force_n']:.1f} | {e['pitch_range_deg']:.1f} |", flush=True)
+
+
+def _grid(args) -> None:
+    rs = [float(x) for x in args.r.split(",")]
+    ps = [float(x) * 1e5 for x in args.p.split(",")]
+    table = np.full((len(rs), len(ps)), np.nan)
+    share = np.full_like(table, np.nan)
+    for i, r in enumerate(rs):
+        for j, p in enumerate(ps):
+            e = evaluate(r, p, args.omega, args.blocks, args.seeds)
+            table[i, j], share[i, j] = e["cot"], e["swing_contact_share"]
+            if e["invalid"]:
+                print(f"# r={r} P={p:.3g}: invalid ({e['invalid']})", flush=True)
+    header = " | ".join(f"{p / 1e5:g}e5" for p in ps)
+    print(f"CoT at omega = {args.omega:g} deg/s (rows r in deg, columns P_td in Pa)")
+    print(f"| r \\ P_td | {header} |")
+    print("|---" * (len(ps) + 1) + "|")
+    for i, r in enumerate(rs):
+        print(f"| {r:g} | " + " | ".join(f"{c:.3f}" for c in table[i]) + " |")
+    k = np.nanargmin(table)
+    i, j = np.unravel_index(k, table.shape)
+    print(f"minimum {table[i, j]:.3f} at r = {rs[i]:g} deg, P_td = {ps[j]:.3g} Pa; "
+          f"swing-contact share there {share[i, j]:.2f}")
+
+
+def _dt(args) -> None:
+    for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5)):
+        coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001)["cot"]
+        fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005)["cot"]
+        print(f"r = {r:g} deg, P_td = {p:.3g} Pa: CoT {coarse:.4f} at dt = 1 ms, {fine:.4f} at 0.5 ms "
+              f"({100 * (fine - coarse) / coarse:+.2f}%)", flush=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="UPed fidelity figures")
+    sub = parser.add_subparsers(dest="what", required=True)
+    for name, func in (("speeds", _speeds), ("grid", _grid), ("dt", _dt)):
+        p = sub.add_parser(name)
+        p.add_argument("--blocks", type=int, default=2)
+        p.add_argument("--seeds", type=lambda s: [int(x) for x in s.split(",")], default=[0, 1])
+        p.add_argument("--omega", type=float, default=105.0)
+        p.add_argument("--r", default="10,12.5,15,17.5,20,22.5,25")
+        p.add_argument("--p", default="2,3,4,5,6,8,10", help="P_td values in 1e5 Pa")
+        p.set_defaults(func=func)
+    args = parser.parse_args(argv)
+    args.func(args)
+
+
+if __name__ == "__main__":
+    import sys
+
+    main(sys.argv[1:])

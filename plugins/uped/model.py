@@ -1,0 +1,218 @@
+"""The UPed multibody model: one URDF read by DART (simulation) and pinocchio (model quantities).
+
+Also the closed-form planar kinematics the step loop uses instead of asking DART
+for body poses (much cheaper, see docs/uped.md), checked against DART in the tests.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import dartpy as dart
+import numpy as np
+import pinocchio as pin
+
+from .description import UPedDescription
+
+LEG_NAMES = ("front_left", "front_right", "hind_left", "hind_right")
+
+
+@contextlib.contextmanager
+def silenced_native_output():
+    """Send the C++ libraries' stdout/stderr to /dev/null (DART's URDF loader warns about
+    the planar root joint's limits; nothing there is actionable)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    saved = os.dup(1), os.dup(2)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
+        os.close(devnull)
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Per-leg constants (arrays in leg order) of the planar chain, read from the URDF.
+
+    Angles are rotations about the world +y axis; a body pointing straight down
+    rotated by beta points along (-sin beta, -cos beta) in (x, z).
+
+    Attributes:
+        hip_offset_x_m, hip_offset_z_m: hip position in the trunk frame (x forward, z up).
+        proximal_offset_rad: proximal segment angle at zero hip angle (front +30 deg: elbow back).
+        knee_offset_rad: knee angle of the static stance pose (distal relative to proximal).
+        proximal_length_m: hip to knee.
+        distal_length_m: knee to foot at full piston extension.
+        flexion_sign: +1 where a positive knee angle flexes the leg (hind), -1 where it extends it (front).
+    """
+
+    hip_offset_x_m: np.ndarray
+    hip_offset_z_m: np.ndarray
+    proximal_offset_rad: np.ndarray
+    knee_offset_rad: np.ndarray
+    proximal_length_m: np.ndarray
+    distal_length_m: np.ndarray
+    flexion_sign: np.ndarray
+
+
+def _pitch_of(rotation: np.ndarray) -> float:
+    """Rotation angle about +y of a rotation that is a pure y-rotation."""
+    return math.atan2(rotation[0, 2], rotation[0, 0])
+
+
+class UPedModel:
+    """DART skeleton and pinocchio model of the same URDF, with their index maps."""
+
+    def __init__(self, urdf: Path, description: UPedDescription):
+        self.urdf = Path(urdf)
+        self.description = description
+        with silenced_native_output():
+            self.skeleton = dart.utils.DartLoader().parseSkeleton(str(self.urdf))
+        if self.skeleton is None:
+            raise RuntimeError(f"DART could not load {self.urdf}")
+        self.pin_model = pin.buildModelFromUrdf(str(self.urdf))
+        self.pin_data = self.pin_model.createData()
+        sk = self.skeleton
+        self.n_dofs = sk.getNumDofs()
+        self.hip_dofs = np.array([sk.getJoint(f"{leg}_hip").getIndexInSkeleton(0) for leg in LEG_NAMES])
+        self.knee_dofs = np.array([sk.getJoint(f"{leg}_knee").getIndexInSkeleton(0) for leg in LEG_NAMES])
+        self.piston_dofs = np.array([sk.getJoint(f"{leg}_piston").getIndexInSkeleton(0) for leg in LEG_NAMES])
+        if sk.getJoint("root").getIndexInSkeleton(0) != 0 or sk.getRootJoint().getNumDofs() != 3:
+            raise RuntimeError("the root joint must be the planar joint with DOFs 0-2")
+        self.geometry = self._read_geometry()
+        piston = description.piston
+        for leg, dof in zip(LEG_NAMES, self.piston_dofs):
+            joint = sk.getJoint(f"{leg}_piston")
+            upper = joint.getPositionUpperLimit(0)
+            if abs(upper - piston.stroke_m) > 1e-9 or abs(joint.getPositionLowerLimit(0)) > 1e-12:
+                raise ValueError(f"{leg}_piston limits [0, {upper}] disagree with the TOML stroke {piston.stroke_m} m")
+            # the hard stops at full extension and at the end of the stroke: DART joint limits
+            joint.setLimitEnforcement(True)
+            sk.getDof(int(dof)).setDampingCoefficient(piston.damping_ns_per_m)
+        for dof in self.knee_dofs:
+            sk.getDof(int(dof)).setDampingCoefficient(description.knee.damping_nms_per_rad)
+        self.set_knee_spring(description.knee.stiffness_nm_per_rad, description.knee.rest_flexion_rad)
+
+    # -- model quantities -------------------------------------------------------
+    @property
+    def total_mass_kg(self) -> float:
+        """M of Eq. 4, from pinocchio."""
+        return float(pin.computeTotalMass(self.pin_model))
+
+    def set_knee_spring(self, stiffness_nm_per_rad: float, rest_flexion_rad: float) -> None:
+        """Knee/elbow torsional spring (DART native joint spring)."""
+        for dof, sign in zip(self.knee_dofs, self.geometry.flexion_sign):
+            d = self.skeleton.getDof(int(dof))
+            d.setSpringStiffness(float(stiffness_nm_per_rad))
+            d.setRestPosition(float(sign * rest_flexion_rad))
+
+    def _read_geometry(self) -> LegGeometry:
+        """Read the chain constants from DART's bodies at the zero configuration."""
+        sk = self.skeleton
+        saved = sk.getPositions()
+        sk.setPositions(np.zeros(self.n_dofs))
+        cols = {k: [] for k in ("hx", "hz", "p0", "k0", "l1", "l2", "sign")}
+        for leg in LEG_NAMES:
+            hip = sk.getJoint(f"{leg}_hip")
+            t_hip = sk.getBodyNode(f"{leg}_proximal").getWorldTransform().matrix()
+            t_knee = sk.getBodyNode(f"{leg}_cylinder").getWorldTransform().matrix()
+            t_foot = sk.getBodyNode(f"{leg}_rod").getWorldTransform().matrix()
+            del hip
+            cols["hx"].append(t_hip[0, 3])
+            cols["hz"].append(t_hip[2, 3])
+            b1 = _pitch_of(t_hip[:3, :3])
+            b2 = _pitch_of(t_knee[:3, :3])
+            cols["p0"].append(b1)
+            cols["k0"].append(b2 - b1)
+            cols["l1"].append(np.linalg.norm(t_knee[[0, 2], 3] - t_hip[[0, 2], 3]))
+            cols["l2"].append(np.linalg.norm(t_foot[[0, 2], 3] - t_knee[[0, 2], 3]))
+            cols["sign"].append(1.0 if b2 - b1 > 0 else -1.0)
+        sk.setPositions(saved)
+        return LegGeometry(
+            hip_offset_x_m=np.array(cols["hx"]),
+            hip_offset_z_m=np.array(cols["hz"]),
+            proximal_offset_rad=np.array(cols["p0"]),
+            knee_offset_rad=np.array(cols["k0"]),
+            proximal_length_m=np.array(cols["l1"]),
+            distal_length_m=np.array(cols["l2"]),
+            flexion_sign=np.array(cols["sign"]),
+        )
+
+    # -- closed-form kinematics ------------------------------------------------
+    def foot_positions(self, q: np.ndarray) -> np.ndarray:
+        """World (x, z) of the four feet (m), shape (4, 2), from DART generalized positions.
+
+        DART's planar root: q0 = x, q1 = z, q2 = pitch (nose up, a rotation about -y).
+        """
+        g = self.geometry
+        b = -q[2]
+        cb, sb = math.cos(b), math.sin(b)
+        hx = q[0] + cb * g.hip_offset_x_m + sb * g.hip_offset_z_m
+        hz = q[1] - sb * g.hip_offset_x_m + cb * g.hip_offset_z_m
+        b1 = b + g.proximal_offset_rad + q[self.hip_dofs]
+        b2 = b1 + g.knee_offset_rad + q[self.knee_dofs]
+        length = g.distal_length_m - q[self.piston_dofs]
+        fx = hx - g.proximal_length_m * np.sin(b1) - length * np.sin(b2)
+        fz = hz - g.proximal_length_m * np.cos(b1) - length * np.cos(b2)
+        return np.stack((fx, fz), axis=1)
+
+    def dart_foot_positions(self, q: np.ndarray) -> np.ndarray:
+        """The same from DART's body poses (for tests)."""
+        self.skeleton.setPositions(q)
+        return np.array(
+            [self.skeleton.getBodyNode(f"{leg}_rod").getWorldTransform().translation()[[0, 2]] for leg in LEG_NAMES]
+        )
+
+    # -- DART <-> pinocchio ------------------------------------------------------
+    def pinocchio_configuration(self, q_dart: np.ndarray) -> np.ndarray:
+        """pinocchio q (planar root as x, y, cos, sin in its rotated frame) for a DART q."""
+        q = np.zeros(self.pin_model.nq)
+        # the planar joint frame is rotated +90 deg about x: its x = world x, its y = world z,
+        # its rotation about its z (= world -y) is DART's pitch
+        q[0], q[1] = q_dart[0], q_dart[1]
+        q[2], q[3] = math.cos(q_dart[2]), math.sin(q_dart[2])
+        for leg in LEG_NAMES:
+            for part in ("hip", "knee", "piston"):
+                jid = self.pin_model.getJointId(f"{leg}_{part}")
+                q[self.pin_model.joints[jid].idx_q] = q_dart[self.skeleton.getJoint(f"{leg}_{part}").getIndexInSkeleton(0)]
+        return q
+
+    def pinocchio_velocity_map(self, q_dart: np.ndarray) -> np.ndarray:
+        """S with v_pin = S v_dart: pinocchio's planar velocity is in the body frame,
+        DART's in the parent frame (their joint-space quantities compare as S^T M_pin S)."""
+        s = np.zeros((self.pin_model.nv, self.n_dofs))
+        c, si = math.cos(q_dart[2]), math.sin(q_dart[2])
+        s[0, 0], s[0, 1] = c, si
+        s[1, 0], s[1, 1] = -si, c
+        s[2, 2] = 1.0
+        for leg in LEG_NAMES:
+            for part in ("hip", "knee", "piston"):
+                jid = self.pin_model.getJointId(f"{leg}_{part}")
+                s[self.pin_model.joints[jid].idx_v, self.skeleton.getJoint(f"{leg}_{part}").getIndexInSkeleton(0)] = 1.0
+        return s
+
+    def pinocchio_foot_positions(self, q_dart: np.ndarray) -> np.ndarray:
+        q = self.pinocchio_configuration(q_dart)
+        pin.forwardKinematics(self.pin_model, self.pin_data, q)
+        pin.updateFramePlacements(self.pin_model, self.pin_data)
+        out = []
+        for leg in LEG_NAMES:
+            fid = self.pin_model.getFrameId(f"{leg}_rod")
+            out.append(self.pin_data.oMf[fid].translation[[0, 2]])
+        return np.array(out)
+
+    def pinocchio_mass_matrix(self, q_dart: np.ndarray) -> np.ndarray:
+        """pinocchio's mass matrix mapped into DART's coordinates: S^T M S."""
+        m = pin.crba(self.pin_model, self.pin_data, self.pinocchio_configuration(q_dart))
+        m = np.triu(m) + np.triu(m, 1).T
+        s = self.pinocchio_velocity_map(q_dart)
+        return s.T @ m @ s

@@ -1,0 +1,155 @@
+"""Eq. 1 and 2 (piston), Eq. 12 (AR(1) ground perturbations), the ground profile and the contact law."""
+
+import math
+
+import numpy as np
+import pytest
+
+from adaptix_uped.physics import (
+    AR1Sequence,
+    GroundProfile,
+    contact_forces,
+    foot_contact_force,
+    piston_force_n,
+    piston_stiffness_n_per_m,
+    valve_piston_force_n,
+)
+
+A, L0, PATM, KLIN = 2e-4, 0.05, 101325.0, 500.0
+
+
+def test_eq1_piston_force_values():
+    # at x = 0 only the preload (P_td - P_atm) A remains
+    assert piston_force_n(0.0, 4e5, A, L0, PATM, KLIN) == pytest.approx((4e5 - PATM) * A)
+    # half the gas column: pressure doubles (ideal gas, closed valve)
+    x = L0 / 2
+    assert piston_force_n(x, 4e5, A, L0, PATM, KLIN) == pytest.approx(2 * 4e5 * A - PATM * A + KLIN * x)
+    # hand-computed point: 6e5 Pa, x = 10 mm
+    expected = 6e5 * 2e-4 * 0.05 / 0.04 - 101325.0 * 2e-4 + 500.0 * 0.01
+    assert piston_force_n(0.01, 6e5, A, L0, PATM, KLIN) == pytest.approx(expected)
+    assert expected == pytest.approx(134.735)
+    # numpy arrays work too
+    xs = np.array([0.0, 0.01, 0.02])
+    np.testing.assert_allclose(piston_force_n(xs, 6e5, A, L0, PATM, KLIN),
+                               [piston_force_n(float(v), 6e5, A, L0, PATM, KLIN) for v in xs])
+
+
+def test_eq2_is_the_derivative_of_eq1():
+    for p_td in (2e5, 5e5, 1e6):
+        for x in (0.0, 0.01, 0.03):
+            h = 1e-7
+            numeric = (piston_force_n(x + h, p_td, A, L0, PATM, KLIN) - piston_force_n(x - h, p_td, A, L0, PATM, KLIN)) / (2 * h)
+            assert piston_stiffness_n_per_m(x, p_td, A, L0, KLIN) == pytest.approx(numeric, rel=1e-6)
+    assert piston_stiffness_n_per_m(0.0, 4e5, A, L0, KLIN) == pytest.approx(4e5 * A / L0 + KLIN)
+
+
+def test_valve_force_reduces_to_eq1_and_is_continuous_at_touchdown():
+    for x in (0.0, 0.005, 0.02):
+        assert valve_piston_force_n(x, 0.0, 4e5, A, L0, PATM, KLIN) == pytest.approx(piston_force_n(x, 4e5, A, L0, PATM, KLIN))
+    # valve closes at x_td = 8 mm: the force there is the open-valve force, and it stiffens as Eq. 1 with L_td
+    x_td = 0.008
+    assert valve_piston_force_n(x_td, x_td, 4e5, A, L0, PATM, KLIN) == pytest.approx((4e5 - PATM) * A + KLIN * x_td)
+    l_td = L0 - x_td
+    x = 0.02
+    expected = 4e5 * A * l_td / (l_td - (x - x_td)) - PATM * A + KLIN * x
+    assert valve_piston_force_n(x, x_td, 4e5, A, L0, PATM, KLIN) == pytest.approx(expected)
+
+
+def test_eq12_statistics_on_a_long_sequence():
+    alpha, sigma, n = 0.95, 3.0, 400_000
+    seq = AR1Sequence(alpha, sigma, np.random.default_rng(7))
+    x = np.concatenate([seq.take(n // 4) for _ in range(4)])  # continued across calls
+    # effective sample size of an AR(1) for the mean: n (1 - alpha) / (1 + alpha)
+    n_eff = n * (1 - alpha) / (1 + alpha)
+    assert abs(x.mean()) < 4 * sigma / math.sqrt(n_eff)
+    assert x.var() == pytest.approx(sigma**2, rel=0.04)
+    lag1 = np.corrcoef(x[:-1], x[1:])[0, 1]
+    assert lag1 == pytest.approx(alpha, abs=0.005)
+    lag2 = np.corrcoef(x[:-2], x[2:])[0, 1]
+    assert lag2 == pytest.approx(alpha**2, abs=0.01)
+
+
+def test_eq12_first_value_has_the_stationary_spread_and_is_seeded():
+    firsts = np.array([AR1Sequence(0.95, 2.0, np.random.default_rng(s)).take(1)[0] for s in range(4000)])
+    assert firsts.std() == pytest.approx(2.0, rel=0.05)
+    a = AR1Sequence(0.95, 2.0, np.random.default_rng(3)).take(50)
+    b = AR1Sequence(0.95, 2.0, np.random.default_rng(3)).take(50)
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError):
+        AR1Sequence(1.5, 1.0, np.random.default_rng(0))
+
+
+def make_ground(uneven, slope_deg=0.0, seed=1):
+    return GroundProfile(100e3, 100.0, math.radians(slope_deg), uneven=uneven, alpha=0.95, stiffness_std=10e3,
+                         damping_std=10.0, slope_std_rad=math.radians(0.5), cell_length_m=0.1,
+                         rng=np.random.default_rng(seed), chunk_cells=500)
+
+
+def test_flat_even_ground_is_nominal_and_sloped_ground_rises():
+    g = make_ground(False)
+    assert np.all(g.stiffness == 100e3) and np.all(g.damping == 100.0)
+    assert g.height_m(np.array([0.0, 12.3, 40.0])) == pytest.approx([0.0, 0.0, 0.0])
+    up = make_ground(False, slope_deg=6.0)
+    assert up.height_m(10.0) - up.height_m(0.0) == pytest.approx(10.0 * math.tan(math.radians(6.0)))
+
+
+def test_uneven_ground_statistics_continuity_and_growth():
+    g = make_ground(True)
+    g.cell_index(np.array([400.0]))  # grows the path on demand
+    assert g.end_x_m > 400.0
+    k = g.stiffness
+    assert k.mean() == pytest.approx(100e3, rel=0.05)
+    assert k.std() == pytest.approx(10e3, rel=0.2)
+    assert np.corrcoef(k[:-1], k[1:])[0, 1] == pytest.approx(0.95, abs=0.03)
+    # height is continuous across cell boundaries
+    edges = g.cell_start_x[1:200]
+    np.testing.assert_allclose(g.height_m(edges - 1e-9), g.height_m(edges + 1e-9), atol=1e-9)
+    # same seed, same ground
+    np.testing.assert_array_equal(make_ground(True, seed=5).stiffness, make_ground(True, seed=5).stiffness)
+
+
+def test_contact_normal_force_and_damping():
+    fn, ft, sliding = foot_contact_force(0.001, 0.0, 0.0, 0.0, 100e3, 100.0, 0.5)
+    assert (fn, ft, sliding) == (pytest.approx(100.0), 0.0, False)
+    # moving into the ground (v_n < 0) adds damping force, moving out removes it
+    assert foot_contact_force(0.001, -0.2, 0.0, 0.0, 100e3, 100.0, 0.5)[0] == pytest.approx(120.0)
+    assert foot_contact_force(0.001, 0.2, 0.0, 0.0, 100e3, 100.0, 0.5)[0] == pytest.approx(80.0)
+    # the ground never pulls
+    assert foot_contact_force(0.0001, 0.5, 0.0, 0.0, 100e3, 100.0, 0.5)[0] == 0.0
+
+
+def test_contact_tangential_spring_damper_and_coulomb_cap():
+    # small stretch: spring-damper
+    fn, ft, sliding = foot_contact_force(0.002, 0.0, 0.0001, 0.01, 100e3, 100.0, 0.5)
+    assert ft == pytest.approx(-100e3 * 0.0001 - 100.0 * 0.01) and not sliding
+    # large stretch: capped at mu F_n, opposing the stretch
+    fn, ft, sliding = foot_contact_force(0.002, 0.0, 0.01, 0.0, 100e3, 100.0, 0.5)
+    assert sliding and ft == pytest.approx(-0.5 * fn) and fn == pytest.approx(200.0)
+    fn, ft, sliding = foot_contact_force(0.002, 0.0, -0.01, 0.0, 100e3, 100.0, 0.5)
+    assert sliding and ft == pytest.approx(0.5 * fn)
+
+
+def test_vectorised_contact_law_matches_scalar_one():
+    rng = np.random.default_rng(0)
+    d = rng.uniform(-0.002, 0.003, 200)
+    vn, u, vt = rng.normal(0, 0.3, 200), rng.normal(0, 0.002, 200), rng.normal(0, 0.3, 200)
+    fn, ft, sl = contact_forces(d, vn, u, vt, 100e3, 100.0, 0.5)
+    for i in range(200):
+        if d[i] > 0:
+            assert (fn[i], ft[i], sl[i]) == pytest.approx(foot_contact_force(d[i], vn[i], u[i], vt[i], 100e3, 100.0, 0.5))
+        else:
+            assert fn[i] == 0.0 and ft[i] == 0.0
+
+
+def test_changing_the_ground_ahead_keeps_it_continuous():
+    g = make_ground(True)
+    before = g.height_m(np.array([0.0, 3.0, 4.95]))
+    k_before = g.stiffness[:50].copy()
+    g.change_ahead(5.0, 20e3, 100.0, math.radians(6.0), 2e3, 10.0, math.radians(0.5))
+    np.testing.assert_allclose(g.height_m(np.array([0.0, 3.0, 4.95])), before)
+    np.testing.assert_array_equal(g.stiffness[:50], k_before)  # cells behind 5 m (x from -2 m) kept
+    ahead = g.cell_index(np.array([30.0]))[0]
+    assert g.stiffness[ahead:].mean() == pytest.approx(20e3, rel=0.15)
+    edges = g.cell_start_x[60:80]
+    np.testing.assert_allclose(g.height_m(edges - 1e-9), g.height_m(edges + 1e-9), atol=1e-9)
+    assert g.height_m(40.0) - g.height_m(20.0) == pytest.approx(20.0 * math.tan(math.radians(6.0)), rel=0.1)

@@ -1,0 +1,190 @@
+"""UPedPlant: interface, records, determinism, falls, and the fidelity checks of issue #3 section 5.
+
+Fidelity checks run at a reduced scale (a few 5-stride blocks per point) so the file
+stays well under three minutes on two cores; docs/uped.md has the full figures.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from adaptix.metrics import ElectricalCoT
+from adaptix_gaits.trot import TrotGait
+from adaptix_uped.description import load_description
+from adaptix_uped.plant import UPedPlant, swing_after_liftoff
+from adaptix_uped.plugin import adaptix_plants
+
+METRIC = ElectricalCoT()
+
+
+def values(r_deg, p_pa, plant=None):
+    v = {"stride_angle": math.radians(r_deg), "touchdown_pressure": p_pa}
+    if plant is not None:
+        v.update({s.name: s.initial * s.si_per_unit for s in plant.parameters() if s.name not in v})
+    return v
+
+
+def walk(r_deg, p_pa, omega_deg_s=105.0, blocks=2, seed=0, **settings):
+    """Mean CoT and velocity over ``blocks`` 5-stride blocks after one block of walking in."""
+    plant = UPedPlant({"cost_noise_std": 0.0, **settings})
+    plant.reset(seed)
+    gait = TrotGait({"hip_angular_velocity_deg_s": omega_deg_s})
+    vals = values(r_deg, p_pa, plant)
+    first = plant.run_block(gait, vals, 5)
+    assert first.valid, first.invalid_reason
+    records = [plant.run_block(gait, vals, 5) for _ in range(blocks)]
+    for rec in records:
+        assert rec.valid, rec.invalid_reason
+    return (float(np.mean([METRIC.compute(r) for r in records])),
+            float(np.mean([r.mean_forward_velocity_m_s for r in records])), records)
+
+
+# -- interface -------------------------------------------------------------------------------
+def test_parameter_specs_and_class_attributes():
+    plant = UPedPlant()
+    specs = {s.name: s for s in plant.parameters()}
+    p = specs["touchdown_pressure"]
+    assert (p.unit, p.si_per_unit, p.initial, p.lower, p.upper, p.step, p.saturation) == (
+        "1e5 Pa", 1e5, 4.0, 2.0, 10.0, 0.15, 25.0)
+    assert {"knee_stiffness", "knee_rest_angle"} <= set(specs)
+    assert UPedPlant.default_adapted == ("touchdown_pressure",)
+    assert UPedPlant.default_metric == "electrical-cot" and UPedPlant.requires_gait
+    assert adaptix_plants()["uped"] is UPedPlant
+    with pytest.raises(ValueError):
+        plant.run_block(None, values(15, 4e5), 5)
+    with pytest.raises(Exception):
+        UPedPlant({"no_such_setting": 1})
+    with pytest.raises(ValueError):
+        UPedPlant({"dt_s": 0.0007})  # does not divide the 1 ms controller period
+
+
+def test_block_record_contents():
+    plant = UPedPlant({"cost_noise_std": 0.0})
+    gait = TrotGait()
+    vals = values(15, 4e5, plant)
+    rec = plant.run_block(gait, vals, 5)
+    assert rec.valid, rec.invalid_reason
+    ts = load_description().controller.sample_period_s
+    period = gait.stride_period_s(vals)
+    n = int(round(5 * period / ts))
+    assert rec.motor_current_a.shape == (n, 4) == rec.joint_velocity_rad_s.shape
+    np.testing.assert_allclose(rec.sample_period_s, ts)
+    assert rec.duration_s == pytest.approx(5 * period, abs=ts)
+    np.testing.assert_allclose(np.diff(rec.stride_start_s), period)
+    np.testing.assert_allclose(np.diff(rec.time_s), ts, atol=1e-9)
+    assert rec.total_mass_kg == pytest.approx(8.4)
+    motor = load_description().motor
+    assert (rec.motor.resistance_ohm, rec.motor.torque_constant_nm_per_a, rec.motor.gear_ratio) == (
+        motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
+    limit = min(motor.current_limit_a, motor.torque_limit_nm / (motor.gear_ratio * motor.torque_constant_nm_per_a))
+    assert np.abs(rec.motor_current_a).max() <= limit + 1e-12
+    assert rec.mean_forward_velocity_m_s == pytest.approx(rec.forward_distance_m / rec.duration_s)
+    assert rec.cost_noise == 0.0
+    for key in ("pitch_range_deg", "swing_contact_share", "liftoff_delay_share", "max_piston_compression_m"):
+        assert math.isfinite(rec.extras[key])
+    # the hips follow the gait: mean hip speed over the block near omega
+    mean_speed = np.abs(rec.joint_velocity_rad_s).mean()
+    assert mean_speed == pytest.approx(math.radians(105.0), rel=0.25)
+
+
+def test_walk_is_continuous_and_reset_is_deterministic():
+    gait = TrotGait()
+    a = UPedPlant({"cost_noise_std": 0.005})
+    a.reset(3)
+    vals = values(15, 4e5, a)
+    r1 = a.run_block(gait, vals, 3)
+    x_after_1 = a.skeleton.getPosition(0)
+    r2 = a.run_block(gait, vals, 3)
+    assert r2.time_s[0] > r1.time_s[-1]  # the walk goes on
+    assert a.skeleton.getPosition(0) - x_after_1 == pytest.approx(r2.forward_distance_m, rel=1e-9)
+    b = UPedPlant({"cost_noise_std": 0.005})
+    b.reset(3)
+    s1 = b.run_block(gait, vals, 3)
+    np.testing.assert_array_equal(s1.motor_current_a, r1.motor_current_a)
+    assert s1.cost_noise == r1.cost_noise
+    b.reset(4)
+    other = b.run_block(gait, vals, 3)
+    assert other.cost_noise != r1.cost_noise
+    assert not np.array_equal(other.motor_current_a, r1.motor_current_a)  # another ground
+
+
+def test_cost_noise_statistics():
+    plant = UPedPlant({"cost_noise_std": 0.005})
+    gait = TrotGait()
+    vals = values(12, 4e5, plant)
+    noise = np.array([plant.run_block(gait, vals, 1).cost_noise for _ in range(60)])
+    assert abs(noise.mean()) < 3 * 0.005 / math.sqrt(60)
+    assert 0.0025 < noise.std() < 0.0075
+
+
+def test_a_fall_ends_the_block_invalid_until_reset():
+    plant = UPedPlant({"pitch_limit_deg": 1.0, "cost_noise_std": 0.0})
+    gait = TrotGait()
+    rec = plant.run_block(gait, values(20, 4e5, plant), 5)
+    assert not rec.valid and "pitch" in rec.invalid_reason
+    again = plant.run_block(gait, values(20, 4e5, plant), 5)
+    assert not again.valid and "reset" in again.invalid_reason
+    plant.update_settings(pitch_limit_deg=35.0)
+    plant.reset(0)
+    assert plant.run_block(gait, values(20, 4e5, plant), 2).valid
+
+
+def test_swing_contact_counting():
+    swing = np.array([[0, 1, 1, 1, 1, 0, 0]], dtype=bool).T
+    contact = np.array([[1, 1, 0, 1, 0, 1, 1]], dtype=bool).T
+    counted, delay = swing_after_liftoff(swing, contact)
+    np.testing.assert_array_equal(counted[:, 0], [0, 0, 1, 1, 1, 0, 0])
+    assert delay == pytest.approx(1 / 4)
+
+
+# -- fidelity (issue #3, section 5) -------------------------------------------------------------
+@pytest.mark.parametrize("omega, r_deg, p_pa, paper_velocity", [
+    (70.0, 13.5, 2.0e5, 0.30),
+    (105.0, 15.0, 2.5e5, 0.44),
+    (140.0, 18.0, 2.75e5, 0.65),
+])
+def test_velocity_and_cot_near_the_paper(omega, r_deg, p_pa, paper_velocity):
+    cot, velocity, _ = walk(r_deg, p_pa, omega, blocks=2)
+    assert velocity == pytest.approx(paper_velocity, rel=0.20)
+    assert 0.15 <= cot <= 0.5
+
+
+@pytest.mark.parametrize("r_deg, p_pa", [(10, 2e5), (10, 10e5), (25, 2e5), (25, 10e5)])
+def test_stable_over_the_corners_of_the_region(r_deg, p_pa):
+    _, velocity, records = walk(r_deg, p_pa, 105.0, blocks=3, seed=1)
+    assert velocity > 0.2
+    assert max(r.extras["pitch_max_abs_deg"] for r in records) < 15.0
+
+
+def test_stable_at_the_fast_corners():
+    for r_deg, p_pa in [(10, 2.5e5), (25, 2.5e5), (10, 10e5), (25, 10e5)]:
+        _, velocity, records = walk(r_deg, p_pa, 140.0, blocks=2, seed=2)
+        assert velocity > 0.2
+
+
+@pytest.mark.parametrize("r_deg, p_pa", [(15, 4e5), (10, 10e5), (25, 2e5)])
+def test_cot_holds_when_dt_is_halved(r_deg, p_pa):
+    coarse, _, _ = walk(r_deg, p_pa, 105.0, blocks=2, dt_s=0.001)
+    fine, _, _ = walk(r_deg, p_pa, 105.0, blocks=2, dt_s=0.0005)
+    assert fine == pytest.approx(coarse, rel=0.02)
+
+
+def test_cot_varies_with_touchdown_pressure():
+    low, _, _ = walk(15, 2e5, 105.0)
+    mid, _, _ = walk(15, 4e5, 105.0)
+    assert abs(low - mid) / mid > 0.05
+
+
+def test_ground_change_between_blocks_applies_ahead():
+    plant = UPedPlant({"cost_noise_std": 0.0})
+    gait = TrotGait()
+    vals = values(15, 4e5, plant)
+    assert plant.run_block(gait, vals, 3).valid
+    z0 = plant.skeleton.getPosition(1)
+    plant.update_settings(slope_deg=6.0)
+    records = [plant.run_block(gait, vals, 5) for _ in range(2)]
+    assert all(r.valid for r in records), [r.invalid_reason for r in records]
+    climbed = plant.skeleton.getPosition(1) - z0
+    travelled = sum(r.forward_distance_m for r in records) * math.cos(math.radians(6.0))
+    assert climbed > 0.5 * travelled * math.tan(math.radians(6.0))  # the robot walks up the new slope
