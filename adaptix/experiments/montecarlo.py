@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import RunConfig
-from ..loop import derived_seed
+from ..loop import derived_seed, steady_state_window
 from .stats import excess_pct, last_window, per_block_band, stack_runs, steady_state
 
 
@@ -59,14 +59,18 @@ class MonteCarloResult:
         return stack_runs([r["values"][name] for r in self.complete_runs])
 
     def windows(self) -> list[Window]:
-        """The steady-state windows: the 100 blocks before each schedule change
-        (Table 3's first rows) and the last 100 blocks of the run."""
-        n = self.config.blocks
-        out = []
+        """The steady-state windows: the last 100 blocks before each schedule change
+        (Table 3's first rows) and the last 100 blocks of the run (Sec. 4.1.3). A
+        stretch shorter than 300 blocks uses its last third, as ``adaptix run`` does;
+        no window reaches back across a change."""
+        out, start = [], 1
         for step in sorted(self.config.schedule, key=lambda s: s.block):
-            if step.block > 1:
-                out.append(Window(f"before block {step.block}", max(1, step.block - 100), step.block - 1))
-        out.append(Window("final", max(1, n - 100 + 1), n))
+            if step.block > start:
+                length = steady_state_window(step.block - start)
+                out.append(Window(f"before block {step.block}", step.block - length, step.block - 1))
+                start = step.block
+        n = self.config.blocks
+        out.append(Window("final", n - steady_state_window(n - start + 1) + 1, n))
         return out
 
     def statistics(self, optima: dict[str, float] | None = None) -> dict:

@@ -44,7 +44,7 @@ def heatmap(result: SweepResult, path: Path, *, title: str = "",
         ax.plot(xs[-1], ys[-1], marker="s", color=color, mec="black", ms=7, ls="none")
     ax.set_xlabel(_label(x_axis))
     ax.set_ylabel(_label(y_axis))
-    ax.set_title(title or "mean CoT per grid point (minima marked)")
+    ax.set_title(title or "mean CoT per grid point (minima marked)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

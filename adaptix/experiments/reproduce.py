@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import RunConfig
+from ..loop import steady_state_window
 from ..runio import atomic_write_text, package_versions
 from .montecarlo import MonteCarloResult
 from .paper import SPEED_CHANGES, TABLE2, TABLE3, Table2Row, learning_rates, lowest_pressure_1e5pa
@@ -236,7 +237,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
     if main is not None:
         trajectories = [{R: r["values"][R], P: r["values"][P]} for r in main.montecarlo.complete_runs[:10]]
         heatmap(main.sweep, out / "figure3_heatmap.png", trajectories=trajectories,
-                title="Figure 3: CoT, flat 100 kN/m uneven ground, 105 deg/s (online runs overlaid)")
+                title="Figure 3: CoT at 105 deg/s, flat 100 kN/m (online runs overlaid)")
         figures.append(("Figure 3 (with Figure 7-style online trajectories)", "figure3_heatmap.png"))
     flat = {r.paper.omega_deg_s: r for r in results if r.paper.slope_deg == 0 and r.paper.k_gnd_kn_m == 100}
     if flat:
@@ -272,7 +273,10 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         + ", ".join(f"{k} {v}" for k, v in package_versions().items()),
         "- tables as CSV beside this file: `table2.csv`, `table3.csv`",
         "",
-        "## Table 2: optimum (sweep) and steady state of online learning (last 100 blocks, all runs)",
+        "## Table 2: optimum (sweep) and steady state of online learning",
+        "",
+        f"Steady state: the last {steady_state_window(scale.blocks)} blocks of every run"
+        + (" (the last third of these short runs)" if scale.blocks < 300 else "") + ", over all runs.",
         "",
         "Each cell: **ours** / paper. Pressures in 1e5 Pa.",
         "",
@@ -291,7 +295,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
             f"| **{_f(r['ss_p_1e5pa'], '.2f')} ± {_f(r['ss_p_std'], '.2f')}** / {r['paper_ss_p_1e5pa']:.2f} ± {r['paper_ss_p_std']:.2f} "
             f"| **{_f(r['excess_pct'], '.1f')}** / {r['paper_excess_pct']:.1f} |")
     if t3:
-        lines += ["", "## Table 3: speed changes after half the run (100 blocks before the change; last 100 blocks)",
+        lines += ["", "## Table 3: speed changes after half the run (the blocks before the change; the last blocks)",
                   "", "| set | omega (deg/s) | blocks | CoT | r (deg) | P_td (1e5 Pa) | excess % over our optimum |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for r in t3:

@@ -39,7 +39,7 @@ def test_montecarlo_and_runs_export(tmp_path, capsys):
     assert main(["montecarlo", "--plant", "landscape", "--runs", "4", "--blocks", "60", "--optimum", "0.2513",
                  "--store", str(store), "--out", str(out), "--workers", "2", "-q"]) == 0
     stats = json.loads((out / "statistics.json").read_text())
-    assert stats["runs"] == 4 and stats["windows"]["final"]["first_block"] == 1  # 60 < 100 blocks: all of them
+    assert stats["runs"] == 4 and stats["windows"]["final"]["first_block"] == 41  # 60 blocks: the last third
     assert "excess_pct" in stats["windows"]["final"]
     assert len((out / "per_block.csv").read_text().splitlines()) == 61
     capsys.readouterr()

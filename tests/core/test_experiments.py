@@ -74,9 +74,9 @@ def test_montecarlo_units_are_seeded_and_statistics_follow_the_paper():
     assert costs.shape == (4, 120)
     stats = mc.statistics(optima={"final": 0.2513})
     final = stats["windows"]["final"]
-    assert (final["first_block"], final["last_block"]) == (21, 120)
-    assert final["cost"]["mean"] == pytest.approx(costs[:, 20:].mean())
-    assert final["cost"]["std"] == pytest.approx(np.sqrt(costs[:, 20:].var(axis=1, ddof=1).mean()))
+    assert (final["first_block"], final["last_block"]) == (81, 120)  # a run under 300 blocks: its last third
+    assert final["cost"]["mean"] == pytest.approx(costs[:, 80:].mean())
+    assert final["cost"]["std"] == pytest.approx(np.sqrt(costs[:, 80:].var(axis=1, ddof=1).mean()))
     assert final["excess_pct"] == pytest.approx((final["cost"]["mean"] - 0.2513) / 0.2513 * 100)
     assert set(final) >= {"stride_angle", "touchdown_pressure"}
     lines = mc.per_block_csv().splitlines()
@@ -88,3 +88,6 @@ def test_schedule_windows_are_table3s():
     cfg = RunConfig(plant="landscape", blocks=600, schedule=[{"block": 301, "plant_settings": {"cost_noise_std": 0.0}}])
     mc = MonteCarloResult(cfg, {})
     assert [(w.label, w.first, w.last) for w in mc.windows()] == [("before block 301", 201, 300), ("final", 501, 600)]
+    short = RunConfig(plant="landscape", blocks=40, schedule=[{"block": 21, "plant_settings": {}}])
+    assert [(w.first, w.last) for w in MonteCarloResult(short, {}).windows()] == [(15, 20), (35, 40)]
+    assert [(w.first, w.last) for w in MonteCarloResult(RunConfig(blocks=300), {}).windows()] == [(201, 300)]

@@ -1,0 +1,35 @@
+"""`adaptix reproduce` end to end at a tiny scale on the UPed simulation."""
+
+import csv
+
+from adaptix.config import RunConfig
+from adaptix.execution import make_executor
+from adaptix.experiments.paper import TABLE2
+from adaptix.experiments.reproduce import Scale, reproduce
+from adaptix.experiments.runner import ExperimentContext
+from adaptix.store import RunStore
+
+
+def test_tiny_reproduction_writes_report_tables_and_figures(tmp_path):
+    scale = Scale("tiny", runs=2, blocks=6, change_blocks=8, r_step_deg=7.5, p_step_1e5pa=4.0, duration_s=3.0)
+    with RunStore(tmp_path / "s.db") as store:
+        executor = make_executor("local", workers=2)
+        try:
+            report = reproduce(ExperimentContext(store, executor), RunConfig(), scale, tmp_path / "out",
+                               conditions=[4], command="adaptix reproduce (test)")
+        finally:
+            executor.shutdown()
+        kinds = sorted(e["kind"] for e in store.list_experiments())
+    # one condition: its sweep and Monte Carlo; the two speed changes need the 70 deg/s sweep too
+    assert kinds == ["montecarlo", "montecarlo", "montecarlo", "sweep", "sweep"]
+    text = report.read_text()
+    assert "| +0 | 105 | 100 |" in text and "/ 0.2513" in text  # ours beside the paper's
+    assert "## Where our simulation disagrees with the paper" in text
+    rows = list(csv.DictReader(open(tmp_path / "out" / "table2.csv")))
+    assert len(rows) == 1 and float(rows[0]["paper_opt_cost"]) == TABLE2[4].opt_cost
+    assert rows[0]["excess_pct"] and float(rows[0]["opt_cost"]) > 0
+    t3 = list(csv.DictReader(open(tmp_path / "out" / "table3.csv")))
+    assert [(r["set"], r["omega_deg_s"], r["window"]) for r in t3] == [
+        ("set 1", "105.0", "4-4"), ("set 1", "70.0", "8-8"), ("set 2", "70.0", "4-4"), ("set 2", "105.0", "8-8")]
+    for name in ("figure3_heatmap.png", "figure4_optima.png", "figure5_cost.png", "figure6_set1.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 5_000
