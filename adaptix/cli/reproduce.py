@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import shlex
 import sys
 
@@ -32,6 +33,8 @@ def add_parser(sub) -> None:
     p.add_argument("--conditions", type=int, nargs="*", help="rows of Table 2 to run (0-9; default all)")
     p.add_argument("--no-speed-changes", action="store_true", help="skip Table 3")
     p.add_argument("--seed", type=int, help="base seed")
+    p.add_argument("--report", type=Path, help="where the Markdown report goes (default: OUT/report.md); "
+                   "figures and CSV tables stay in OUT")
     add_execution_options(p)
     p.set_defaults(func=main)
 
@@ -62,11 +65,12 @@ def main(args) -> int:
         return 2
     out = out_dir(args, "reproduce")
     command = "adaptix " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[0].endswith("adaptix") else ""
-    err.print(f"reproduce: scale {scale.name}; report -> {out}/report.md")
+    err.print(f"reproduce: scale {scale.name}; report -> {args.report or out / 'report.md'}")
     try:
         with experiment_context(args) as ctx:
             report = reproduce(ctx, base, scale, out, conditions=args.conditions,
-                               speed_changes=not args.no_speed_changes, command=command)
+                               speed_changes=not args.no_speed_changes, command=command,
+                               report=args.report)
     except StoreError as exc:
         err.print(f"[red]adaptix reproduce:[/] {exc}")
         return 2

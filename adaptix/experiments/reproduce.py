@@ -13,6 +13,7 @@ import csv
 import datetime as _dt
 import io
 import math
+import os
 import platform
 import time
 from dataclasses import asdict, dataclass, field
@@ -98,8 +99,10 @@ class SpeedChangeResult:
 
 
 def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
-              conditions: list[int] | None = None, speed_changes: bool = True, command: str = "") -> Path:
-    """Run the reproduction and write ``out/report.md`` with figures and CSV tables."""
+              conditions: list[int] | None = None, speed_changes: bool = True, command: str = "",
+              report: Path | None = None) -> Path:
+    """Run the reproduction and write the report (default ``out/report.md``; figures
+    and CSV tables always in ``out``)."""
     start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     rows = [TABLE2[i] for i in (conditions if conditions is not None else range(len(TABLE2)))]
@@ -141,7 +144,7 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
             changes.append(SpeedChangeResult(name, (before, after), mc, tuple(optima), mc.statistics(named)))
 
     wall_s = time.perf_counter() - start
-    return write_report(out, scale, results, changes, sweeps, wall_s=wall_s, command=command)
+    return write_report(out, scale, results, changes, sweeps, wall_s=wall_s, command=command, report=report)
 
 
 # --- the report -----------------------------------------------------------------------------------
@@ -224,9 +227,14 @@ def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
 
 
 def write_report(out: Path, scale: Scale, results: list[ConditionResult], changes: list[SpeedChangeResult],
-                 sweeps: dict, *, wall_s: float, command: str) -> Path:
+                 sweeps: dict, *, wall_s: float, command: str, report: Path | None = None) -> Path:
     from .plots import cost_bands, heatmap, optimum_trends
 
+    report = Path(report) if report is not None else out / "report.md"
+    report.parent.mkdir(parents=True, exist_ok=True)
+    # links from the report to the figures and tables in ``out``
+    rel = os.path.relpath(out.resolve(), report.parent.resolve())
+    rel = "" if rel == "." else rel.replace(os.sep, "/") + "/"
     t2, t3 = table2_rows(results), table3_rows(changes)
     atomic_write_text(out / "table2.csv", _csv(t2))
     if t3:
@@ -271,7 +279,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         f"- date: {_dt.date.today().isoformat()}; wall time {wall_s / 60:.1f} min on {platform.machine()} "
         f"({platform.python_version()}); versions: "
         + ", ".join(f"{k} {v}" for k, v in package_versions().items()),
-        "- tables as CSV beside this file: `table2.csv`, `table3.csv`",
+        f"- tables as CSV: `{rel}table2.csv`, `{rel}table3.csv`",
         "",
         "## Table 2: optimum (sweep) and steady state of online learning",
         "",
@@ -307,7 +315,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
                 f"| {_f(r['excess_pct'], '.1f')} |")
     lines += ["", "## Figures", ""]
     for title, fname in figures:
-        lines += [f"### {title}", "", f"![{title}]({fname})", ""]
+        lines += [f"### {title}", "", f"![{title}]({rel}{fname})", ""]
     for key, sweep in sorted(sweeps.items()):
         if sweep.minima:
             lines.append(f"- minima of the sweep at slope {key[0]:+g}, omega {key[1]:g}, K_gnd {key[2]:g}: "
@@ -317,5 +325,5 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
     lines += [f"- {n}" for n in notes] or ["- no departure beyond the thresholds (15 % in optimum CoT, 2 deg, 1e5 Pa)."]
     lines += ["", "The thresholds above are this report's; docs/uped.md explains the model choices behind the "
               "differences. Nothing was tuned to make these numbers look like the paper's.", ""]
-    atomic_write_text(out / "report.md", "\n".join(line for line in lines if line is not None) + "\n")
-    return out / "report.md"
+    atomic_write_text(report, "\n".join(line for line in lines if line is not None) + "\n")
+    return report

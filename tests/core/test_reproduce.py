@@ -16,7 +16,8 @@ def test_tiny_reproduction_writes_report_tables_and_figures(tmp_path):
         executor = make_executor("local", workers=2)
         try:
             report = reproduce(ExperimentContext(store, executor), RunConfig(), scale, tmp_path / "out",
-                               conditions=[4], command="adaptix reproduce (test)")
+                               conditions=[4], command="adaptix reproduce (test)",
+                               report=tmp_path / "reproduction.md")
         finally:
             executor.shutdown()
         kinds = sorted(e["kind"] for e in store.list_experiments())
@@ -25,6 +26,7 @@ def test_tiny_reproduction_writes_report_tables_and_figures(tmp_path):
     text = report.read_text()
     assert "| +0 | 105 | 100 |" in text and "/ 0.2513" in text  # ours beside the paper's
     assert "## Where our simulation disagrees with the paper" in text
+    assert "![Figure 5](out/figure5_cost.png)" in text and "`out/table2.csv`" in text
     rows = list(csv.DictReader(open(tmp_path / "out" / "table2.csv")))
     assert len(rows) == 1 and float(rows[0]["paper_opt_cost"]) == TABLE2[4].opt_cost
     assert rows[0]["excess_pct"] and float(rows[0]["opt_cost"]) > 0
