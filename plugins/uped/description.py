@@ -35,6 +35,19 @@ class PistonSpec(_Strict):
     hard_stop_damping_ns_per_m: float = Field(ge=0)
 
 
+class RetractionSpec(_Strict):
+    """Double-acting piston: the rod-side chamber that retracts the swing leg (docs/uped.md)."""
+
+    rod_side_area_m2: float = Field(gt=0)
+    supply_pressure_pa: float = Field(gt=0, description="absolute pressure of the rod-side supply")
+    dead_length_m: float = Field(gt=0, description="rod-side dead volume at full extension / annulus area")
+    valve_time_constant_s: float = Field(gt=0, description="rod-side pressure lag when its valve switches")
+    extension_speed_limit_m_s: float = Field(gt=0, description="meter-out flow control: largest extension speed")
+    cushion_length_m: float = Field(ge=0, description="end-of-stroke air cushion: length before full extension")
+    cushion_speed_limit_m_s: float = Field(gt=0, description="largest extension speed inside the cushion")
+    speed_limit_damping_ns_per_m: float = Field(gt=0, description="damper met beyond the extension speed limit")
+
+
 class MotorSpec(_Strict):
     """Hip/shoulder DC motor and gearbox (Eq. 5)."""
 
@@ -64,6 +77,7 @@ class UPedDescription(_Strict):
 
     knee: KneeSpec
     piston: PistonSpec
+    retraction: RetractionSpec
     motor: MotorSpec
     controller: ControllerSpec
     contact: ContactSpec

@@ -15,17 +15,22 @@ joint springs; the piston's end stops are stiff spring-dampers in that same forc
 (``piston_hard_stop = "penalty"``, default) or DART joint limits (``"joint_limit"``).
 
 Valve logic (our reading of Sec. 3.1, commanded by gait phase as the dSpace controller
-would): in stance the valve is closed. At the start of the swing it vents the cylinder to
-the atmosphere, so the unloaded leg is soft (only K_lin acts) and a swing foot that grazes
-the ground presses on it lightly. Over the last ``recharge_fraction`` of the swing the
-valve connects the cylinder to the P_td supply, which pushes the piston to its
+would), for the double-acting piston (``swing_valve = "retract"``, default): in stance the
+valve is closed. At the start of the swing the cap side is vented and the rod-side chamber
+connected to the retraction supply, so the piston retracts to its stroke end and the swing
+foot clears the ground. ``recharge_lead_s`` before the planned touchdown the rod side is
+vented (through a meter-out flow control that limits the extension speed, with an end
+cushion) and the cap side connected to the P_td supply, which extends the piston to its
 full-extension hard stop with the preload (P_td - P_atm) A: the piston is charged to P_td
 before each touchdown. When the stance phase begins the valve closes, trapping the gas at
 P_td with column length L_td = L0 - x_td (x_td the stroke at closing, normally 0), and
 during stance Eq. 1 holds about that state:
 F = P_td A L_td / (L_td - (x - x_td)) - P_atm A + K_lin x.
-(``swing_valve = "supply"`` keeps the cylinder on the P_td supply for the whole swing
-instead; docs/uped.md explains why that reading makes the model shuffle in place.)
+The rod-side chamber is an isothermal gas volume whose pressure follows its port with the
+valve's time constant; vented in stance, it is at P_atm but for a few N when the leg
+rebounds. ``swing_valve = "vent"`` (the previous model: cap side vented, no retraction,
+charged over the last ``recharge_fraction`` of the swing) and ``"supply"`` (cap side on
+P_td all swing) are kept for comparison; docs/uped.md explains both.
 
 Hip motors: a PID at the controller period turns the hip angle error into a current
 command, clipped at the current limit (and the torque limit); the joint torque is
@@ -54,7 +59,7 @@ from .physics import GroundProfile, foot_contact_force, valve_piston_force_n
 import dartpy as dart
 
 
-VALVE_CLOSED, VALVE_SUPPLY, VALVE_VENT = 0, 1, 2
+VALVE_CLOSED, VALVE_SUPPLY, VALVE_VENT, VALVE_RETRACT = 0, 1, 2, 3
 
 
 class UPedSettings(Settings):
@@ -82,12 +87,19 @@ class UPedSettings(Settings):
     min_trunk_clearance_m: float = Field(
         default=0.07, description="trunk centre closer than this to the ground is 'trunk on the ground' (half height 0.05 m)"
     )
-    swing_valve: Literal["vent", "supply"] = Field(
-        default="vent",
-        description="valve state in swing before the recharge: vented to atmosphere, or open to the P_td supply",
+    swing_valve: Literal["retract", "vent", "supply"] = Field(
+        default="retract",
+        description="valve state in swing before the recharge: rod side to the retraction supply and cap side "
+        "vented (the double-acting piston retracts the leg), cap side vented only, or cap side on the P_td supply",
     )
     recharge_fraction: float = Field(
-        default=0.08, gt=0, le=1, description="last share of each swing during which the piston is charged to P_td"
+        default=0.08, gt=0, le=1,
+        description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"
+    )
+    recharge_lead_s: float = Field(
+        default=0.05, gt=0,
+        description="swing_valve 'retract': the cap side is charged to P_td (rod side vented) this long before the "
+        "planned touchdown (at most the whole swing), extending the retracted leg to its full-extension stop",
     )
     piston_hard_stop: Literal["joint_limit", "penalty"] = Field(
         default="penalty",
@@ -120,6 +132,23 @@ def swing_after_liftoff(swing: np.ndarray, in_contact: np.ndarray) -> tuple[np.n
             counted[first:stop, leg] = True
     total = int(swing.sum())
     return counted, (float(delayed / total) if total else float("nan"))
+
+
+def swing_stroke(swing: np.ndarray, compression: np.ndarray) -> tuple[float, float]:
+    """Mean over the swing intervals of the largest piston compression (the retraction) and of
+    the compression at the interval's last sample (just before the planned touchdown), in m."""
+    peaks, ends = [], []
+    for leg in range(swing.shape[1]):
+        s = swing[:, leg].astype(np.int8)
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], s, [0]))))
+        for start, stop in zip(edges[::2], edges[1::2]):
+            if stop == swing.shape[0]:  # the block ends inside this swing
+                continue
+            peaks.append(compression[start:stop, leg].max())
+            ends.append(compression[stop - 1, leg])
+    if not peaks:
+        return float("nan"), float("nan")
+    return float(np.mean(peaks)), float(np.mean(ends))
 
 
 class UPedPlant(Plant):
@@ -241,6 +270,12 @@ class UPedPlant(Plant):
         self._anchor_z = [0.0] * 4
         self._valve_reference_m = [0.0] * 4  # x_td while the valve is closed
         self._valve_mode = [VALVE_CLOSED] * 4
+        # rod-side chamber of each piston: absolute pressure, and the stroke its volume was last computed at
+        self._rod_pressure_pa = [self.description.piston.atmospheric_pressure_pa] * 4
+        self._rod_stroke_m = [0.0] * 4
+        self._speed_limited = [False] * 4  # piston extending at the meter-out speed limit
+        for d in self.model.piston_dofs:
+            self.skeleton.getDof(int(d)).setDampingCoefficient(self.description.piston.damping_ns_per_m)
         self._max_compression = 0.0
         self._needs_warmup = True
         self._fallen = ""
@@ -281,7 +316,7 @@ class UPedPlant(Plant):
         targets, velocities, swing = self._gait_samples(gait, values_si, n)
         t0 = self.time_s
         x0 = float(self.skeleton.getPosition(0))
-        current, hip_velocity, in_contact, pitch, normal_force = (
+        current, hip_velocity, in_contact, pitch, normal_force, compression = (
             np.array(a) for a in self._walk(targets, velocities, self._valve_schedule(swing), record=True)
         )
         if self._fallen:
@@ -294,6 +329,7 @@ class UPedPlant(Plant):
         airborne_swing, liftoff_delay = swing_after_liftoff(swing, in_contact)
         swing_samples = int(airborne_swing.sum())
         share = float((airborne_swing & in_contact).sum()) / swing_samples if swing_samples else float("nan")
+        swing_peak, swing_end = swing_stroke(swing, compression)
         noise = float(self._noise_rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std > 0 else 0.0
         return BlockRecord(
             time_s=t0 + ts * np.arange(1, n + 1),
@@ -318,6 +354,10 @@ class UPedPlant(Plant):
                 "stance_contact_share": float((~swing & in_contact).sum()) / max(int((~swing).sum()), 1),
                 "stride_period_s": period,
                 "max_piston_compression_m": float(self._max_compression),
+                # retraction: the piston's largest compression in each swing, and its compression at the
+                # end of the swing (0 = extended against the full-extension stop before touchdown), m
+                "swing_peak_compression_m": swing_peak,
+                "swing_end_compression_m": swing_end,
             },
         )
 
@@ -384,16 +424,22 @@ class UPedPlant(Plant):
 
     def _valve_schedule(self, swing: np.ndarray) -> np.ndarray:
         """Valve command per sample and leg from the swing flags: closed in stance; in swing
-        vented (or open to the supply) and, over the last ``recharge_fraction`` of each
-        swing, open to the P_td supply; closing at the end of the swing traps P_td."""
-        early = VALVE_VENT if self.settings.swing_valve == "vent" else VALVE_SUPPLY
+        retracting (rod side on the retraction supply, cap side vented), vented, or open to the
+        supply, as ``swing_valve`` says, and, over the last ``recharge_lead_s`` of each swing
+        ("retract") or its last ``recharge_fraction`` ("vent", "supply"), cap side open to the
+        P_td supply (rod side vented); closing at the end of the swing traps P_td."""
+        early = {"retract": VALVE_RETRACT, "vent": VALVE_VENT, "supply": VALVE_SUPPLY}[self.settings.swing_valve]
         modes = np.full(swing.shape, VALVE_CLOSED, dtype=np.int64)
         n = swing.shape[0]
+        lead = int(round(self.settings.recharge_lead_s / self.controller_period_s))
         for leg in range(swing.shape[1]):
             s = swing[:, leg].astype(np.int8)
             edges = np.flatnonzero(np.diff(np.concatenate(([0], s, [0]))))
             for start, stop in zip(edges[::2], edges[1::2]):
-                charge_from = stop - int(round(self.settings.recharge_fraction * (stop - start)))
+                if early == VALVE_RETRACT:
+                    charge_from = max(stop - lead, start)
+                else:
+                    charge_from = stop - int(round(self.settings.recharge_fraction * (stop - start)))
                 modes[start:charge_from, leg] = early
                 modes[charge_from:stop, leg] = VALVE_SUPPLY
         del n
@@ -412,7 +458,8 @@ class UPedPlant(Plant):
         foot velocity, the contact law (physics.foot_contact_force) and the piston force
         with the valve closed (physics.valve_piston_force_n); then one setForces and one
         world.step(). Stops early (``_fallen`` set) on a fall or divergence.
-        Returns (currents, hip velocities, contact flags, pitch, foot normal forces) as lists of rows.
+        Returns (currents, hip velocities, contact flags, pitch, foot normal forces, piston
+        compressions) as lists of rows.
         """
         sk = self.skeleton
         world = self.world
@@ -427,6 +474,19 @@ class UPedPlant(Plant):
         p_td = self.touchdown_pressure_pa
         area, chamber, p_atm, k_lin = pc.area_m2, pc.chamber_length_m, pc.atmospheric_pressure_pa, pc.linear_spring_n_per_m
         open_force = (p_td - p_atm) * area
+        rt = self.description.retraction
+        rod_area, p_supply, dead = rt.rod_side_area_m2, rt.supply_pressure_pa, rt.dead_length_m
+        # rod-side chamber: relaxes toward its port's pressure with the valve's time constant, exact
+        # over one step for a fixed port pressure
+        keep = math.exp(-self.settings.dt_s / rt.valve_time_constant_s)
+        rod_p, rod_x = self._rod_pressure_pa, self._rod_stroke_m
+        # meter-out speed limit on extension: DART's implicit joint damping switched on beyond the limit
+        # (and the end-of-stroke air cushion: a lower limit over the last cushion_length_m)
+        v_fast, v_cushion, cushion = rt.extension_speed_limit_m_s, rt.cushion_speed_limit_m_s, rt.cushion_length_m
+        c_lim = rt.speed_limit_damping_ns_per_m
+        c_base = pc.damping_ns_per_m
+        piston_dofs = [sk.getDof(int(d)) for d in self.model.piston_dofs]
+        limiting = self._speed_limited
         penalty_stop = self.settings.piston_hard_stop == "penalty"
         stop_k, stop_c, stroke = pc.hard_stop_stiffness_n_per_m, pc.hard_stop_damping_ns_per_m, pc.stroke_m
         ox, oz, p0, k0, l1s, l2s = (tuple(a.tolist()) for a in self._g)
@@ -451,7 +511,7 @@ class UPedPlant(Plant):
         q = sk.getPositions().tolist()
         v = sk.getVelocities().tolist()
         max_compression = self._max_compression
-        currents, hip_velocities, contacts, pitches, normals = [], [], [], [], []
+        currents, hip_velocities, contacts, pitches, normals, strokes = [], [], [], [], [], []
         normal = [0.0, 0.0, 0.0, 0.0]
         tau = [0.0, 0.0, 0.0, 0.0]
         amps = [0.0, 0.0, 0.0, 0.0]
@@ -547,11 +607,30 @@ class UPedPlant(Plant):
                         elif s > stroke:
                             f[pi] -= stop_k * (s - stroke) + stop_c * v[pi]
                     m = mode_now[i]
+                    # rod-side chamber of the double-acting piston (absolute pressure, isothermal):
+                    # the volume change since the last step, then the flow through its port
+                    pr = rod_p[i] * (rod_x[i] + dead) / ((s if s > 0.0 else 0.0) + dead)
+                    rod_x[i] = s if s > 0.0 else 0.0
+                    port = p_supply if m == VALVE_RETRACT else p_atm
+                    pr = port + (pr - port) * keep
+                    rod_p[i] = pr
+                    f[pi] += (pr - p_atm) * rod_area  # pushes the piston in (retracts the leg)
+                    v_lim = v_fast if s > cushion else v_cushion
+                    if limiting[i]:
+                        if v[pi] > -v_lim:
+                            limiting[i] = False
+                            piston_dofs[i].setDampingCoefficient(c_base)
+                        else:
+                            f[pi] -= c_lim * v_lim  # with the implicit -c v: -c (v + v_lim)
+                    elif v[pi] < -v_lim:
+                        limiting[i] = True
+                        piston_dofs[i].setDampingCoefficient(c_base + c_lim)
+                        f[pi] -= c_lim * v_lim
                     if m == VALVE_CLOSED:
                         f[pi] -= valve_piston_force_n(s, valve_ref[i], p_td, area, chamber, p_atm, k_lin)
                     elif m == VALVE_SUPPLY:
                         f[pi] -= open_force + k_lin * s
-                    else:  # vented: the gas is at P_atm, only the linear spring acts
+                    else:  # vented (also while retracting): the gas is at P_atm, only the linear spring acts
                         f[pi] -= k_lin * s
                 f[0] = fx_sum
                 f[1] = fz_sum
@@ -562,9 +641,9 @@ class UPedPlant(Plant):
                 q = sk.getPositions().tolist()
                 v = sk.getVelocities().tolist()
             self.time_s += ts
-            for pi in pistons:
-                if q[pi] > max_compression:
-                    max_compression = q[pi]
+            for i in range(4):  # the largest stance compression (a retracted swing leg is not sag)
+                if mode_now[i] == VALVE_CLOSED and q[pistons[i]] > max_compression:
+                    max_compression = q[pistons[i]]
             # -- falls and divergence, once per controller sample
             if not (isfinite(sum(q)) and isfinite(sum(v))) or abs(v[0]) + abs(v[1]) + abs(v[2]) > 1e3:
                 self._fallen = "simulation diverged (non-finite or runaway state)"
@@ -580,7 +659,8 @@ class UPedPlant(Plant):
                 contacts.append(contact[:])
                 normals.append(normal[:])
                 pitches.append(q[2])
+                strokes.append([q[pistons[0]], q[pistons[1]], q[pistons[2]], q[pistons[3]]])
             if self._fallen:
                 break
         self._max_compression = max_compression
-        return currents, hip_velocities, contacts, pitches, normals
+        return currents, hip_velocities, contacts, pitches, normals, strokes

@@ -12,7 +12,7 @@ import pytest
 from adaptix.metrics import ElectricalCoT
 from adaptix_gaits.trot import TrotGait
 from adaptix_uped.description import load_description
-from adaptix_uped.plant import UPedPlant, swing_after_liftoff
+from adaptix_uped.plant import VALVE_CLOSED, VALVE_RETRACT, VALVE_SUPPLY, VALVE_VENT, UPedPlant, swing_after_liftoff
 from adaptix_uped.plugin import adaptix_plants
 
 METRIC = ElectricalCoT()
@@ -81,7 +81,8 @@ def test_block_record_contents():
     assert np.abs(rec.motor_current_a).max() <= limit + 1e-12
     assert rec.mean_forward_velocity_m_s == pytest.approx(rec.forward_distance_m / rec.duration_s)
     assert rec.cost_noise == 0.0
-    for key in ("pitch_range_deg", "swing_contact_share", "liftoff_delay_share", "max_piston_compression_m"):
+    for key in ("pitch_range_deg", "swing_contact_share", "liftoff_delay_share", "max_piston_compression_m",
+                "swing_peak_compression_m", "swing_end_compression_m"):
         assert math.isfinite(rec.extras[key])
     # the hips follow the gait: mean hip speed over the block near omega
     mean_speed = np.abs(rec.joint_velocity_rad_s).mean()
@@ -138,6 +139,59 @@ def test_swing_contact_counting():
     assert delay == pytest.approx(1 / 4)
 
 
+def test_valve_schedule_retracts_then_charges_before_touchdown():
+    plant = UPedPlant()
+    lead = int(round(plant.settings.recharge_lead_s / plant.controller_period_s))
+    swing = np.zeros((400, 1), dtype=bool)
+    swing[100:300, 0] = True
+    modes = plant._valve_schedule(swing)[:, 0]
+    assert (modes[:100] == VALVE_CLOSED).all() and (modes[300:] == VALVE_CLOSED).all()
+    assert (modes[100:300 - lead] == VALVE_RETRACT).all()
+    assert (modes[300 - lead:300] == VALVE_SUPPLY).all()
+    old = UPedPlant({"swing_valve": "vent"})._valve_schedule(swing)[:, 0]
+    assert (old[100:284] == VALVE_VENT).all() and (old[284:300] == VALVE_SUPPLY).all()  # 8% recharge
+
+
+def test_retraction_clears_the_swing_feet_at_the_105_optimum():
+    """Issue #3: swing-contact share < 5% near the optimum (15 deg, 2.5e5 Pa at 105 deg/s)."""
+    _, _, records = walk(15, 2.5e5, 105.0, blocks=2)
+    stroke = load_description().piston.stroke_m
+    for rec in records:
+        e = rec.extras
+        assert e["swing_contact_share"] < 0.05
+        assert e["swing_peak_compression_m"] > stroke - 0.002  # retracted up to the stroke end (40 mm)
+        assert e["swing_end_compression_m"] < 0.005  # extended to (near) the full-extension stop by touchdown
+        assert e["stance_contact_share"] > 0.9
+    # the vented-only swing of before grazes the ground most of the swing
+    _, _, vented = walk(15, 2.5e5, 105.0, blocks=1, swing_valve="vent")
+    assert vented[0].extras["swing_contact_share"] > 0.5
+
+
+def test_extension_speed_is_held_at_the_meter_out_limit():
+    """At 10e5 Pa the charge would fling the rod out at ~4 m/s; the flow control holds it near its limit."""
+    plant = UPedPlant({"cost_noise_std": 0.0})
+    compression = []
+    import adaptix_uped.plant as plant_module
+
+    original = plant_module.swing_stroke
+
+    def spy(swing, c):
+        compression.append(c)
+        return original(swing, c)
+
+    plant_module.swing_stroke = spy
+    try:
+        plant.run_block(TrotGait(), values(15, 10e5, plant), 3)
+    finally:
+        plant_module.swing_stroke = original
+    speed = -np.diff(compression[0], axis=0) / plant.controller_period_s  # extension speed (m/s)
+    limit = load_description().retraction.extension_speed_limit_m_s
+    fast = speed[speed > 0.5 * limit]
+    # held at limit + F/c (270 N / 5000 N s/m = 0.05 m/s over), overshooting only at the onset
+    assert np.median(fast) == pytest.approx(limit, rel=0.05)
+    assert speed.max() < 1.25 * limit
+
+
 # -- fidelity (issue #3, section 5) -------------------------------------------------------------
 @pytest.mark.parametrize("omega, r_deg, p_pa, paper_velocity", [
     (70.0, 13.5, 2.0e5, 0.30),
@@ -171,8 +225,9 @@ def test_cot_holds_when_dt_is_halved(r_deg, p_pa):
 
 
 def test_cot_varies_with_touchdown_pressure():
-    low, _, _ = walk(15, 2e5, 105.0)
-    mid, _, _ = walk(15, 4e5, 105.0)
+    # along the r = 10 deg row (0.26 at 2e5 Pa, 0.37 at 4e5 Pa in docs/uped.md; the 15 deg row is flatter)
+    low, _, _ = walk(10, 2e5, 105.0)
+    mid, _, _ = walk(10, 4e5, 105.0)
     assert abs(low - mid) / mid > 0.05
 
 
