@@ -203,3 +203,12 @@ def test_schedule_changes_settings_at_its_block():
     setup.plant = Recording()
     run_online(setup)
     assert seen == [0.005] * 3 + [0.0] * 3
+
+
+def test_bench_adapter_prints_its_figure(capsys):
+    from adaptix.bench import bench_ask_tell
+
+    assert main(["bench", "adapter"]) == 0
+    out = capsys.readouterr().out
+    assert "sgd-tanh ask/tell pair:" in out and " us " in out
+    assert bench_ask_tell(pairs=1000, repeats=1) > 0
