@@ -15,7 +15,8 @@ import time
 import numpy as np
 
 
-def measure(dt_s: float | None = None, simulated_s: float = 20.0, seed: int = 0) -> dict[str, float]:
+def measure(dt_s: float | None = None, simulated_s: float = 20.0, seed: int = 0,
+            kernel: str | None = None) -> dict[str, float]:
     """Real-time factor and step overhead ratio of the UPed trot at omega = 105 deg/s."""
     from adaptix_gaits.trot import TrotGait
 
@@ -24,6 +25,8 @@ def measure(dt_s: float | None = None, simulated_s: float = 20.0, seed: int = 0)
     settings = {"cost_noise_std": 0.0}
     if dt_s is not None:
         settings["dt_s"] = dt_s
+    if kernel is not None:
+        settings["kernel"] = kernel
     plant = UPedPlant(settings)
     plant.reset(seed)
     gait = TrotGait()
@@ -55,6 +58,7 @@ def measure(dt_s: float | None = None, simulated_s: float = 20.0, seed: int = 0)
     per_step = wall / steps
     return {
         "dt_s": plant.settings.dt_s,
+        "kernel": plant.settings.kernel,
         "simulated_s": simulated,
         "wall_s": wall,
         "real_time_factor": simulated / wall,
@@ -68,9 +72,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dt", type=float, default=None, help="physics step (s); default: the plant's default")
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds to time")
+    parser.add_argument("--kernel", choices=("numba", "python"), default=None,
+                        help="per-step loop: compiled (default) or the reference Python loop")
     args = parser.parse_args([] if argv is None else argv)
-    r = measure(args.dt, args.seconds)
-    print(f"dt: {r['dt_s']} s, simulated {r['simulated_s']:.1f} s in {r['wall_s']:.2f} s wall")
+    r = measure(args.dt, args.seconds, kernel=args.kernel)
+    print(f"kernel: {r['kernel']}, dt: {r['dt_s']} s, simulated {r['simulated_s']:.1f} s in {r['wall_s']:.2f} s wall")
     print(f"per step: {r['per_step_us']:.1f} us, bare world.step(): {r['bare_step_us']:.1f} us")
     print(f"real-time factor: {r['real_time_factor']:.1f}")
     print(f"step overhead ratio: {r['step_overhead_ratio']:.2f}")

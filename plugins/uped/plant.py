@@ -10,7 +10,9 @@ from DART's generalized positions and velocities:
 * the piston force of Eq. 1 with the valve logic described below;
 
 and hands DART one vector of generalized forces (J^T F for the feet, the piston
-forces, the hip motor torques) with a single ``setForces``. The knee springs are DART
+forces, the hip motor torques) with a single ``setForces``. That per-step work runs in the
+numba kernel of kernel.py (``kernel = "numba"``, default) or in the reference scalar Python
+loop ``_walk_python`` (``kernel = "python"``); both give bit-identical numbers. The knee springs are DART
 joint springs; the piston's end stops are stiff spring-dampers in that same force vector
 (``piston_hard_stop = "penalty"``, default) or DART joint limits (``"joint_limit"``).
 
@@ -54,6 +56,7 @@ from adaptix.records import BlockRecord, MotorConstants
 
 from .description import UPedDescription, load_description, urdf_path
 from .model import LEG_NAMES, UPedModel
+from . import kernel
 from .physics import GroundProfile, foot_contact_force, valve_piston_force_n
 
 import dartpy as dart
@@ -104,6 +107,11 @@ class UPedSettings(Settings):
     piston_hard_stop: Literal["joint_limit", "penalty"] = Field(
         default="penalty",
         description="piston end stops as DART joint limits (LCP, exact) or as the stiff spring-dampers of uped.toml",
+    )
+    kernel: Literal["numba", "python"] = Field(
+        default="numba",
+        description="per-step force computation: compiled with numba (kernel.py) or the reference scalar Python "
+        "loop; both give the same numbers",
     )
     warmup_strides: int = Field(default=3, ge=0, description="strides walked (not recorded) after a reset")
     settle_time_s: float = Field(default=0.4, ge=0, description="standing time after a reset before walking")
@@ -263,17 +271,14 @@ class UPedPlant(Plant):
         sk.setVelocities(np.zeros(self.model.n_dofs))
         self.world.reset()
         self.time_s = 0.0
-        # per-leg state of the step loop (plain lists: the loop is scalar Python)
-        self._integral_a = [0.0] * 4
-        self._contact = [False] * 4
-        self._anchor_x = [0.0] * 4
-        self._anchor_z = [0.0] * 4
-        self._valve_reference_m = [0.0] * 4  # x_td while the valve is closed
-        self._valve_mode = [VALVE_CLOSED] * 4
-        # rod-side chamber of each piston: absolute pressure, and the stroke its volume was last computed at
-        self._rod_pressure_pa = [self.description.piston.atmospheric_pressure_pa] * 4
-        self._rod_stroke_m = [0.0] * 4
-        self._speed_limited = [False] * 4  # piston extending at the meter-out speed limit
+        # per-leg state of the step loop, in the arrays of kernel.py (the Python loop reads and writes them back):
+        # PID integrators, contact flags and tangential-spring anchors, x_td while the valve is closed, valve
+        # modes, the rod-side chamber of each piston (absolute pressure, and the stroke its volume was last
+        # computed at), the meter-out speed limit flags (piston extending at the limit)
+        self._fstate = np.zeros((4, kernel.N_FSTATE))
+        self._fstate[:, kernel.F_ROD_P] = self.description.piston.atmospheric_pressure_pa
+        self._istate = np.zeros((4, kernel.N_ISTATE), dtype=np.int64)
+        self._istate[:, kernel.I_MODE] = VALVE_CLOSED
         for d in self.model.piston_dofs:
             self.skeleton.getDof(int(d)).setDampingCoefficient(self.description.piston.damping_ns_per_m)
         self._max_compression = 0.0
@@ -450,7 +455,133 @@ class UPedPlant(Plant):
         return BlockRecord(valid=False, invalid_reason=reason, motor=constants, total_mass_kg=mass)
 
     def _walk(self, targets: np.ndarray, target_velocities: np.ndarray, valve_modes: np.ndarray, record: bool):
+        """Walk len(targets) controller samples with the ``kernel`` setting's step loop."""
+        if self.settings.kernel == "numba":
+            return self._walk_numba(targets, target_velocities, valve_modes, record)
+        return self._walk_python(targets, target_velocities, valve_modes, record)
+
+    def _loop_constants(self) -> dict[str, float]:
+        """The scalar figures of the step loop, shared by both kernels."""
+        ctl = self.description.controller
+        motor = self.description.motor
+        pc = self.description.piston
+        rt = self.description.retraction
+        torque_per_amp = motor.gear_ratio * motor.torque_constant_nm_per_a
+        p_td = self.touchdown_pressure_pa
+        return dict(
+            kp=ctl.kp_a_per_rad, ki=ctl.ki_a_per_rad_s, kd=ctl.kd_a_s_per_rad, ilim=ctl.integral_limit_a,
+            ts=ctl.sample_period_s, torque_per_amp=torque_per_amp,
+            ilimit=min(motor.current_limit_a, motor.torque_limit_nm / torque_per_amp),
+            p_td=p_td, area=pc.area_m2, chamber=pc.chamber_length_m, p_atm=pc.atmospheric_pressure_pa,
+            k_lin=pc.linear_spring_n_per_m, open_force=(p_td - pc.atmospheric_pressure_pa) * pc.area_m2,
+            rod_area=rt.rod_side_area_m2, p_supply=rt.supply_pressure_pa, dead=rt.dead_length_m,
+            # rod-side chamber: relaxes toward its port's pressure with the valve's time constant, exact
+            # over one step for a fixed port pressure
+            keep=math.exp(-self.settings.dt_s / rt.valve_time_constant_s),
+            v_fast=rt.extension_speed_limit_m_s, v_cushion=rt.cushion_speed_limit_m_s, cushion=rt.cushion_length_m,
+            c_lim=rt.speed_limit_damping_ns_per_m, c_base=pc.damping_ns_per_m,
+            mu=self.description.contact.friction_coefficient,
+            penalty=1.0 if self.settings.piston_hard_stop == "penalty" else 0.0,
+            stop_k=pc.hard_stop_stiffness_n_per_m, stop_c=pc.hard_stop_damping_ns_per_m, stroke=pc.stroke_m,
+            pitch_limit=math.radians(self.settings.pitch_limit_deg), min_clearance=self.settings.min_trunk_clearance_m,
+        )
+
+    def _fall_reason(self, code: int, q) -> str:
+        if code == kernel.FALL_DIVERGED:
+            return "simulation diverged (non-finite or runaway state)"
+        if code == kernel.FALL_PITCH:
+            return f"pitch {math.degrees(q[2]):.1f} deg beyond the limit of {self.settings.pitch_limit_deg} deg"
+        return "trunk on the ground"
+
+    def _walk_numba(self, targets: np.ndarray, target_velocities: np.ndarray, valve_modes: np.ndarray, record: bool):
+        """``_walk_python`` with the per-step work in the compiled ``kernel.step``: the same numbers.
+
+        Per physics step Python only reads the state from DART, calls the kernel, and hands
+        DART the forces; the kernel asks for a ground extension or a piston damping switch
+        through its return code. Returns the same signals as arrays.
+        """
+        sk = self.skeleton
+        world = self.world
+        c = self._loop_constants()
+        par = np.zeros(kernel.N_PARAMS)
+        for index, key in ((kernel.P_KP, "kp"), (kernel.P_KI, "ki"), (kernel.P_KD, "kd"), (kernel.P_ILIM, "ilim"),
+                           (kernel.P_TS, "ts"), (kernel.P_ILIMIT, "ilimit"), (kernel.P_TPA, "torque_per_amp"),
+                           (kernel.P_PTD, "p_td"), (kernel.P_AREA, "area"), (kernel.P_CHAMBER, "chamber"),
+                           (kernel.P_PATM, "p_atm"), (kernel.P_KLIN, "k_lin"), (kernel.P_OPEN, "open_force"),
+                           (kernel.P_ROD_AREA, "rod_area"), (kernel.P_SUPPLY, "p_supply"), (kernel.P_DEAD, "dead"),
+                           (kernel.P_KEEP, "keep"), (kernel.P_VFAST, "v_fast"), (kernel.P_VCUSH, "v_cushion"),
+                           (kernel.P_CUSHION, "cushion"), (kernel.P_CLIM, "c_lim"), (kernel.P_MU, "mu"),
+                           (kernel.P_PENALTY, "penalty"), (kernel.P_STOPK, "stop_k"), (kernel.P_STOPC, "stop_c"),
+                           (kernel.P_STROKE, "stroke"), (kernel.P_PITCH, "pitch_limit"),
+                           (kernel.P_CLEAR, "min_clearance")):
+            par[index] = c[key]
+        ground = self.ground
+        par[kernel.P_GX0] = ground.start_x_m
+        par[kernel.P_INVCELL] = 1.0 / ground.cell_length_m
+        par[kernel.P_MAXCOMP] = self._max_compression
+        gnd = np.array(ground.as_lists())
+        geo = np.ascontiguousarray(np.column_stack(self._g))
+        dofs = np.column_stack((self.model.hip_dofs, self.model.knee_dofs, self.model.piston_dofs)).astype(np.int64)
+        piston_dofs = [sk.getDof(int(d)) for d in self.model.piston_dofs]
+        damped = (0.0, c["c_base"] + c["c_lim"], c["c_base"])
+        fs, ist = self._fstate, self._istate
+        n = len(targets)
+        targets = np.ascontiguousarray(targets, dtype=float)
+        target_velocities = np.ascontiguousarray(target_velocities, dtype=float)
+        valve_modes = np.ascontiguousarray(valve_modes, dtype=np.int64)
+        rec = np.zeros((n if record else 0, kernel.N_REC))
+        rec_contact = np.zeros((n if record else 0, 4), dtype=np.int8)
+        forces = self._forces
+        substeps = self._substeps
+        step, need_ground, damping, shift = kernel.step, kernel.NEED_GROUND, kernel.DAMPING, kernel.FALL_SHIFT
+        set_forces, world_step, get_q, get_v = sk.setForces, world.step, sk.getPositions, sk.getVelocities
+        q = get_q()
+        v = get_v()
+        done = n  # samples walked
+        fall = 0
+        for j in range(n):
+            for sub in range(substeps):
+                code = step(j, sub, q, v, forces, fs, ist, dofs, geo, gnd, par, targets, target_velocities,
+                            valve_modes, rec, rec_contact, record)
+                if code:
+                    while code == need_ground:
+                        ground.extend()
+                        gnd = np.array(ground.as_lists())
+                        code = step(j, sub, q, v, forces, fs, ist, dofs, geo, gnd, par, targets,
+                                    target_velocities, valve_modes, rec, rec_contact, record)
+                    if code >> shift:  # sample j - 1 ended in a fall
+                        fall = code >> shift
+                        done = j
+                        break
+                    if code & damping:
+                        for i in range(4):
+                            if ist[i, kernel.I_DAMPING]:
+                                piston_dofs[i].setDampingCoefficient(damped[ist[i, kernel.I_DAMPING]])
+                set_forces(forces)
+                world_step()
+                q = get_q()
+                v = get_v()
+            if fall:
+                break
+        if not fall and n:
+            fall = kernel.end_of_sample(n - 1, q, v, fs, ist, dofs, gnd, par, rec, rec_contact, record) >> shift
+        ts = c["ts"]
+        for _ in range(done):
+            self.time_s += ts
+        if fall:
+            self._fallen = self._fall_reason(fall, q)
+        self._max_compression = float(par[kernel.P_MAXCOMP])
+        if not record:
+            return [], [], [], [], [], []
+        rec = rec[:done]
+        return (rec[:, kernel.R_AMPS:kernel.R_AMPS + 4], rec[:, kernel.R_HIPV:kernel.R_HIPV + 4],
+                rec_contact[:done].astype(bool), rec[:, kernel.R_PITCH], rec[:, kernel.R_NORMAL:kernel.R_NORMAL + 4],
+                rec[:, kernel.R_STROKE:kernel.R_STROKE + 4])
+
+    def _walk_python(self, targets: np.ndarray, target_velocities: np.ndarray, valve_modes: np.ndarray, record: bool):
         """Walk len(targets) controller samples; return the sampled signals (or None).
+
+        The reference step loop, in scalar Python; ``_walk_numba`` is the same loop compiled.
 
         Per sample: hip PID -> current (clipped) -> hip torque held for the substeps. Per
         physics step, for each foot in closed form (scalar Python, cheaper than numpy on
@@ -479,14 +610,15 @@ class UPedPlant(Plant):
         # rod-side chamber: relaxes toward its port's pressure with the valve's time constant, exact
         # over one step for a fixed port pressure
         keep = math.exp(-self.settings.dt_s / rt.valve_time_constant_s)
-        rod_p, rod_x = self._rod_pressure_pa, self._rod_stroke_m
+        fs, ist = self._fstate, self._istate
+        rod_p, rod_x = fs[:, kernel.F_ROD_P].tolist(), fs[:, kernel.F_ROD_X].tolist()
         # meter-out speed limit on extension: DART's implicit joint damping switched on beyond the limit
         # (and the end-of-stroke air cushion: a lower limit over the last cushion_length_m)
         v_fast, v_cushion, cushion = rt.extension_speed_limit_m_s, rt.cushion_speed_limit_m_s, rt.cushion_length_m
         c_lim = rt.speed_limit_damping_ns_per_m
         c_base = pc.damping_ns_per_m
         piston_dofs = [sk.getDof(int(d)) for d in self.model.piston_dofs]
-        limiting = self._speed_limited
+        limiting = [bool(b) for b in ist[:, kernel.I_LIMITING]]
         penalty_stop = self.settings.piston_hard_stop == "penalty"
         stop_k, stop_c, stroke = pc.hard_stop_stiffness_n_per_m, pc.hard_stop_damping_ns_per_m, pc.stroke_m
         ox, oz, p0, k0, l1s, l2s = (tuple(a.tolist()) for a in self._g)
@@ -499,9 +631,10 @@ class UPedPlant(Plant):
         gx0 = ground.start_x_m
         inv_cell = 1.0 / ground.cell_length_m
         ncells = len(gz)
-        contact = self._contact
-        anchor_x, anchor_z, valve_ref = self._anchor_x, self._anchor_z, self._valve_reference_m
-        integral = self._integral_a
+        contact = [bool(b) for b in ist[:, kernel.I_CONTACT]]
+        anchor_x, anchor_z = fs[:, kernel.F_ANCHOR_X].tolist(), fs[:, kernel.F_ANCHOR_Z].tolist()
+        valve_ref = fs[:, kernel.F_VALVE_REF].tolist()
+        integral = fs[:, kernel.F_INTEGRAL].tolist()
         pitch_limit = math.radians(self.settings.pitch_limit_deg)
         min_clearance = self.settings.min_trunk_clearance_m
         substeps = self._substeps
@@ -518,7 +651,7 @@ class UPedPlant(Plant):
         targets = targets.tolist()
         target_velocities = target_velocities.tolist()
         valve_modes = valve_modes.tolist()
-        mode_now = self._valve_mode
+        mode_now = ist[:, kernel.I_MODE].tolist()
         for target, target_velocity, modes in zip(targets, target_velocities, valve_modes):
             # -- valves, commanded by gait phase: closing traps the gas at P_td and the current stroke
             if modes != mode_now:
@@ -663,4 +796,11 @@ class UPedPlant(Plant):
             if self._fallen:
                 break
         self._max_compression = max_compression
+        for column, values in ((kernel.F_ROD_P, rod_p), (kernel.F_ROD_X, rod_x), (kernel.F_ANCHOR_X, anchor_x),
+                               (kernel.F_ANCHOR_Z, anchor_z), (kernel.F_VALVE_REF, valve_ref),
+                               (kernel.F_INTEGRAL, integral), (kernel.F_NORMAL, normal), (kernel.F_TAU, tau),
+                               (kernel.F_AMPS, amps)):
+            fs[:, column] = values
+        for column, values in ((kernel.I_LIMITING, limiting), (kernel.I_CONTACT, contact), (kernel.I_MODE, mode_now)):
+            ist[:, column] = values
         return currents, hip_velocities, contacts, pitches, normals, strokes

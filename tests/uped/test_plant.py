@@ -110,6 +110,52 @@ def test_walk_is_continuous_and_reset_is_deterministic():
     assert not np.array_equal(other.motor_current_a, r1.motor_current_a)  # another ground
 
 
+def _kernel_run(kernel, seed, switch_to=None, **settings):
+    plant = UPedPlant({"cost_noise_std": 0.0, "kernel": kernel, **settings})
+    plant.reset(seed)
+    gait = TrotGait({"hip_angular_velocity_deg_s": 105.0})
+    vals = values(15, 2.5e5, plant)
+    records = [plant.run_block(gait, vals, 5)]
+    if switch_to is not None:  # the kernels share the loop state: switching between blocks changes nothing
+        plant.update_settings(kernel=switch_to)
+    records.append(plant.run_block(gait, vals, 5))
+    return plant, records
+
+
+@pytest.mark.parametrize("seed, settings", [
+    (0, {}),
+    (1, {}),
+    (0, {"dt_s": 0.0005, "swing_valve": "vent", "piston_hard_stop": "joint_limit"}),
+])
+def test_numba_kernel_gives_the_numbers_of_the_python_loop(seed, settings):
+    """Same operations in the same order: bit-identical blocks (issue #3 section 6). Before the kernel
+    existed, seeds 0 and 1 here gave CoT 0.34209575038795986 / 0.32994917992761685 and
+    0.3314799678577578 / 0.33520119431173845 (uped.toml of 2026-12-12); both kernels still do."""
+    py_plant, py = _kernel_run("python", seed, **settings)
+    nb_plant, nb = _kernel_run("numba", seed, **settings)
+    _, mixed = _kernel_run("python", seed, switch_to="numba", **settings)
+    for a, b, c in zip(py, nb, mixed):
+        assert a.valid and b.valid and c.valid
+        assert METRIC.compute(a) == METRIC.compute(b) == METRIC.compute(c)
+        assert a.mean_forward_velocity_m_s == b.mean_forward_velocity_m_s == c.mean_forward_velocity_m_s
+        for field in ("time_s", "motor_current_a", "joint_velocity_rad_s"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+            np.testing.assert_array_equal(getattr(a, field), getattr(c, field))
+        assert a.extras == b.extras == c.extras  # swing_contact_share, pitch, normal forces, strokes
+    np.testing.assert_array_equal(py_plant.skeleton.getPositions(), nb_plant.skeleton.getPositions())
+    assert py_plant.time_s == nb_plant.time_s
+
+
+def test_numba_kernel_reports_a_fall_like_the_python_loop():
+    out = []
+    for kernel in ("python", "numba"):
+        plant = UPedPlant({"pitch_limit_deg": 1.0, "cost_noise_std": 0.0, "kernel": kernel})
+        rec = plant.run_block(TrotGait(), values(20, 4e5, plant), 5)
+        assert not rec.valid and "pitch" in rec.invalid_reason
+        out.append((rec.invalid_reason, plant.time_s, plant.skeleton.getPositions().tolist()))
+    assert out[0] == out[1]
+
+
 def test_cost_noise_statistics():
     plant = UPedPlant({"cost_noise_std": 0.005})
     gait = TrotGait()
