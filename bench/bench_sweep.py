@@ -21,12 +21,24 @@ from adaptix.experiments.sweep import GridAxis
 from adaptix.store import RunStore
 
 
+def _warm_worker(plant: str) -> int:
+    """Import the plant's stack (DART, pinocchio, numba's cached kernel) in a worker."""
+    import os
+
+    from adaptix.registry import default_registry
+
+    default_registry().factory("plants", plant)().close()
+    time.sleep(0.5)  # hold this worker so the next warm-up task lands on another
+    return os.getpid()
+
+
 def timed_sweep(config, axes, duration_s, workers, store_path):
     with RunStore(store_path) as store:
         executor = make_executor("local", workers=workers)
         try:
-            # warm the pool up (spawned workers import adaptix, DART, pinocchio)
-            list(executor.map(abs, range(workers * 2)))
+            # warm every worker up first: the figure is sweep throughput, not start-up
+            pids = {f.result() for f in [executor.submit(_warm_worker, config.plant) for _ in range(2 * workers)]}
+            assert len(pids) == workers, f"warmed {len(pids)} of {workers} workers"
             start = time.perf_counter()
             result = run_sweep(ExperimentContext(store, executor), config, axes, duration_s=duration_s)
             return time.perf_counter() - start, result

@@ -7,6 +7,7 @@ the executor, the worker or the order units finish in.
 from __future__ import annotations
 
 import math
+import functools
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,19 @@ def online_run_unit(spec: dict[str, Any]) -> UnitResult:
     return UnitResult(result, [block_row_to_dict(r) for r in rows])
 
 
+@functools.lru_cache(maxsize=2)
+def _sweep_setup(config_json: str):
+    """One resolved plant per sweep config and worker process.
+
+    Every point of a sweep shares its config, and building a plant (a DART
+    world, a pinocchio model) can cost more than simulating a short point; each
+    repeat starts with ``plant.reset(seed)``, which restores the whole initial
+    state, so a reused plant gives the numbers a fresh one gives
+    (tests/core/test_experiments.py checks this on UPed).
+    """
+    return resolve(RunConfig.model_validate_json(config_json), build_adapter=False)
+
+
 def sweep_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
     """The mean CoT at one grid point with the parameters held fixed.
 
@@ -55,10 +69,9 @@ def sweep_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
     """
     config = RunConfig.model_validate(spec["config"])
     point = {k: float(v) for k, v in spec["point"].items()}
-    setup = resolve(config, build_adapter=False)
+    setup = _sweep_setup(config.model_dump_json())
     unknown = sorted(set(point) - set(setup.all_specs))
     if unknown:
-        setup.close()
         raise ValueError(f"sweep point names unknown parameters {unknown}; declared: {sorted(setup.all_specs)}")
     # A sweep may visit points outside the adaptation bounds: no adapter checks them here.
     values = {**setup.fixed, **setup.space.initial(), **point}
@@ -67,33 +80,33 @@ def sweep_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
     costs: list[float] = []
     velocities: list[float] = []
     invalid = 0
-    with setup.plant:
-        for repeat in range(int(spec.get("repeats", 1))):
-            setup.plant.reset(derived_seed(config.seed, repeat))
-            walked_s, warmup = 0.0, int(spec.get("warmup_blocks", 1))
-            restarts = 0
-            while walked_s < duration_s:
-                record = setup.plant.run_block(setup.gait, values_si, config.strides_per_block)
-                cost = math.nan
-                if record.valid:
-                    try:
-                        cost = setup.metric.evaluate(record)
-                    except ValueError:
-                        record.valid = False
-                if not record.valid:
-                    invalid += 1
-                    restarts += 1
-                    if restarts > 3:  # this point does not walk: no cost
-                        break
-                    setup.plant.reset(derived_seed(config.seed, repeat, restarts))
-                    warmup = int(spec.get("warmup_blocks", 1))
-                    continue
-                if warmup > 0:
-                    warmup -= 1
-                    continue
-                costs.append(cost)
-                velocities.append(record.mean_forward_velocity_m_s)
-                walked_s += record.duration_s if math.isfinite(record.duration_s) else 1.0
+    # the plant stays open in this worker's cache (_sweep_setup)
+    for repeat in range(int(spec.get("repeats", 1))):
+        setup.plant.reset(derived_seed(config.seed, repeat))
+        walked_s, warmup = 0.0, int(spec.get("warmup_blocks", 1))
+        restarts = 0
+        while walked_s < duration_s:
+            record = setup.plant.run_block(setup.gait, values_si, config.strides_per_block)
+            cost = math.nan
+            if record.valid:
+                try:
+                    cost = setup.metric.evaluate(record)
+                except ValueError:
+                    record.valid = False
+            if not record.valid:
+                invalid += 1
+                restarts += 1
+                if restarts > 3:  # this point does not walk: no cost
+                    break
+                setup.plant.reset(derived_seed(config.seed, repeat, restarts))
+                warmup = int(spec.get("warmup_blocks", 1))
+                continue
+            if warmup > 0:
+                warmup -= 1
+                continue
+            costs.append(cost)
+            velocities.append(record.mean_forward_velocity_m_s)
+            walked_s += record.duration_s if math.isfinite(record.duration_s) else 1.0
     return {
         "point": point,
         "mean_cost": float(np.mean(costs)) if costs else None,

@@ -91,3 +91,16 @@ def test_schedule_windows_are_table3s():
     short = RunConfig(plant="landscape", blocks=40, schedule=[{"block": 21, "plant_settings": {}}])
     assert [(w.first, w.last) for w in MonteCarloResult(short, {}).windows()] == [(15, 20), (35, 40)]
     assert [(w.first, w.last) for w in MonteCarloResult(RunConfig(blocks=300), {}).windows()] == [(201, 300)]
+
+
+def test_reused_sweep_plant_gives_a_fresh_plants_numbers():
+    from adaptix.experiments import units
+
+    cfg = RunConfig(plant_settings={"cost_noise_std": 0.0}).model_dump(mode="json")  # UPed trot
+    spec = lambda r, p: {"config": cfg, "point": {"stride_angle": r, "touchdown_pressure": p},  # noqa: E731
+                         "duration_s": 3.0, "repeats": 1, "warmup_blocks": 1}
+    units._sweep_setup.cache_clear()
+    fresh = sweep_point_unit(spec(15.0, 3.0))
+    sweep_point_unit(spec(22.5, 8.0))  # the cached plant walks another point in between
+    assert sweep_point_unit(spec(15.0, 3.0)) == fresh
+    assert units._sweep_setup.cache_info().hits == 2
