@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from .common import add_execution_options, add_run_options, err, experiment_context, out_dir, run_overrides
 
