@@ -74,8 +74,7 @@ def sweep_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
     if unknown:
         raise ValueError(f"sweep point names unknown parameters {unknown}; declared: {sorted(setup.all_specs)}")
     # A sweep may visit points outside the adaptation bounds: no adapter checks them here.
-    values = {**setup.fixed, **setup.space.initial(), **point}
-    values_si = {n: v * setup.all_specs[n].si_per_unit for n, v in values.items()}
+    values_si = setup.values_si({**setup.space.initial(), **point})
     duration_s = float(spec.get("duration_s", 180.0))
     costs: list[float] = []
     velocities: list[float] = []
