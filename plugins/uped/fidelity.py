@@ -1,6 +1,7 @@
 """Fidelity figures of the simulated UPed (issue #3, section 5), as printed in docs/uped.md.
 
-    python -m adaptix_uped.fidelity speeds            # V and CoT at the paper's three omegas
+    python -m adaptix_uped.fidelity speeds            # V and CoT at the paper's three omegas (the paper's
+                                                      # optima, then our grids' minima)
     python -m adaptix_uped.fidelity grid --omega 105  # coarse CoT grid over (r, P_td)
     python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
 
@@ -19,6 +20,8 @@ import numpy as np
 from adaptix.metrics import ElectricalCoT
 
 PAPER_POINTS = ((70.0, 13.5, 2.0e5, 0.30), (105.0, 15.0, 2.5e5, 0.44), (140.0, 18.0, 2.75e5, 0.65))
+# the minima of our own coarse grids (docs/uped.md, "CoT grids"), beside the paper's velocity
+MODEL_OPTIMA = ((70.0, 10.0, 2.5e5, 0.30), (105.0, 12.5, 2.5e5, 0.44), (140.0, 15.0, 3.0e5, 0.65))
 
 
 def evaluate(r_deg: float, p_pa: float, omega_deg_s: float = 105.0, blocks: int = 2,
@@ -58,7 +61,7 @@ def evaluate(r_deg: float, p_pa: float, omega_deg_s: float = 105.0, blocks: int 
 def _speeds(args) -> None:
     print("| omega (deg/s) | r (deg) | P_td (Pa) | V (m/s) | paper V | CoT | swing contact | swing foot N | pitch range (deg) |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for omega, r, p, paper in PAPER_POINTS:
+    for omega, r, p, paper in (*PAPER_POINTS, *MODEL_OPTIMA):
         e = evaluate(r, p, omega, args.blocks, args.seeds)
         print(f"| {omega:.0f} | {r} | {p:.3g} | {e['velocity']:.3f} | {paper} | {e['cot']:.3f} | "
               f"{e['swing_contact_share']:.2f} | {e['swing_normal_force_n']:.1f} | {e['pitch_range_deg']:.1f} |", flush=True)
@@ -88,7 +91,7 @@ def _grid(args) -> None:
 
 
 def _dt(args) -> None:
-    for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5)):
+    for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (12.5, 2.5e5)):
         coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001)["cot"]
         fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005)["cot"]
         print(f"r = {r:g} deg, P_td = {p:.3g} Pa: CoT {coarse:.4f} at dt = 1 ms, {fine:.4f} at 0.5 ms "

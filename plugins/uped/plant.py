@@ -20,7 +20,8 @@ Valve logic (our reading of Sec. 3.1, commanded by gait phase as the dSpace cont
 would), for the double-acting piston (``swing_valve = "retract"``, default): in stance the
 valve is closed. At the start of the swing the cap side is vented and the rod-side chamber
 connected to the retraction supply, so the piston retracts to its stroke end and the swing
-foot clears the ground. ``recharge_lead_s`` before the planned touchdown the rod side is
+foot clears the ground. ``recharge_lead_time_s()`` before the planned touchdown (earlier at low
+P_td) the rod side is
 vented (through a meter-out flow control that limits the extension speed, with an end
 cushion) and the cap side connected to the P_td supply, which extends the piston to its
 full-extension hard stop with the preload (P_td - P_atm) A: the piston is charged to P_td
@@ -100,9 +101,16 @@ class UPedSettings(Settings):
         description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"
     )
     recharge_lead_s: float = Field(
-        default=0.05, gt=0,
+        default=0.030, gt=0,
         description="swing_valve 'retract': the cap side is charged to P_td (rod side vented) this long before the "
-        "planned touchdown (at most the whole swing), extending the retracted leg to its full-extension stop",
+        "planned touchdown (at most the whole swing), plus recharge_lead_pressure_s, extending the retracted leg "
+        "to its full-extension stop",
+    )
+    recharge_lead_pressure_s: float = Field(
+        default=0.012, ge=0,
+        description="swing_valve 'retract': extra lead (s) per 1/(P_td - P_atm) in 1/(1e5 Pa): the charge is fired "
+        "earlier at low P_td, where the net extension force (P_td - P_atm) A is smaller and the rod extends slower "
+        "(lead = recharge_lead_s + recharge_lead_pressure_s * 1e5 Pa / (P_td - P_atm))",
     )
     piston_hard_stop: Literal["joint_limit", "penalty"] = Field(
         default="penalty",
@@ -427,16 +435,26 @@ class UPedPlant(Plant):
             swing = velocities < 0
         return targets, velocities, swing
 
+    def recharge_lead_time_s(self) -> float:
+        """Time (s) before the planned touchdown at which the cap side is charged to P_td
+        ("retract" swing): recharge_lead_s + recharge_lead_pressure_s * 1e5 Pa / (P_td - P_atm).
+
+        The controller fires the charge earlier at low P_td because the rod's net extension
+        force, (P_td - P_atm) A, is smaller there (docs/uped.md, "Timing").
+        """
+        gauge_pa = max(self.touchdown_pressure_pa - self.description.piston.atmospheric_pressure_pa, 1e4)
+        return self.settings.recharge_lead_s + self.settings.recharge_lead_pressure_s * 1e5 / gauge_pa
+
     def _valve_schedule(self, swing: np.ndarray) -> np.ndarray:
         """Valve command per sample and leg from the swing flags: closed in stance; in swing
         retracting (rod side on the retraction supply, cap side vented), vented, or open to the
         supply, as ``swing_valve`` says, and, over the last ``recharge_lead_s`` of each swing
-        ("retract") or its last ``recharge_fraction`` ("vent", "supply"), cap side open to the
+        ("retract", plus the pressure-dependent part: ``recharge_lead_time_s``) or its last ``recharge_fraction`` ("vent", "supply"), cap side open to the
         P_td supply (rod side vented); closing at the end of the swing traps P_td."""
         early = {"retract": VALVE_RETRACT, "vent": VALVE_VENT, "supply": VALVE_SUPPLY}[self.settings.swing_valve]
         modes = np.full(swing.shape, VALVE_CLOSED, dtype=np.int64)
         n = swing.shape[0]
-        lead = int(round(self.settings.recharge_lead_s / self.controller_period_s))
+        lead = int(round(self.recharge_lead_time_s() / self.controller_period_s))
         for leg in range(swing.shape[1]):
             s = swing[:, leg].astype(np.int8)
             edges = np.flatnonzero(np.diff(np.concatenate(([0], s, [0]))))
