@@ -21,7 +21,7 @@ from adaptix.metrics import ElectricalCoT
 
 PAPER_POINTS = ((70.0, 13.5, 2.0e5, 0.30), (105.0, 15.0, 2.5e5, 0.44), (140.0, 18.0, 2.75e5, 0.65))
 # the minima of our own coarse grids (docs/uped.md, "CoT grids"), beside the paper's velocity
-MODEL_OPTIMA = ((70.0, 10.0, 2.5e5, 0.30), (105.0, 12.5, 2.5e5, 0.44), (140.0, 15.0, 3.0e5, 0.65))
+MODEL_OPTIMA = ((70.0, 12.5, 3.0e5, 0.30), (105.0, 15.0, 3.0e5, 0.44), (140.0, 17.5, 2.5e5, 0.65))
 
 
 def evaluate(r_deg: float, p_pa: float, omega_deg_s: float = 105.0, blocks: int = 2,
@@ -91,7 +91,7 @@ def _grid(args) -> None:
 
 
 def _dt(args) -> None:
-    for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (12.5, 2.5e5)):
+    for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (15.0, 3e5)):
         coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001)["cot"]
         fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005)["cot"]
         print(f"r = {r:g} deg, P_td = {p:.3g} Pa: CoT {coarse:.4f} at dt = 1 ms, {fine:.4f} at 0.5 ms "

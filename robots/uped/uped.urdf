@@ -4,10 +4,11 @@
      rigid proximal segment, passive knee/elbow revolute joint (torsional spring, set from uped.toml),
      distal segment = prismatic joint (pneumatic piston + linear spring, Eq. 1, force from uped.toml) ending in a point foot.
      Joint zero = static stance pose: foot straight below the hip, proximal segment 30 deg from vertical.
-     Geometry and masses are not published in the paper; they are chosen so that the robot weighs 8.4 kg with a
-     0.25 m leg (hip height; the trot speed L omega then matches the paper) and heavy distal segments
-     (1.15 kg per leg, 0.9 kg of it distal), which the measured
-     facts note (shared/notes/uped-sim-facts.md) found necessary for an interior CoT optimum.
+     Geometry and masses are not published in the paper; they are chosen so that the robot weighs 11.0 kg with a
+     0.25 m leg (hip height; the trot speed L omega then matches the paper), heavy distal segments
+     (1.15 kg per leg, 0.9 kg of it distal), which the measured facts note (shared/notes/uped-sim-facts.md)
+     found necessary for an interior CoT optimum, and a trunk heavy enough (6.4 kg) that a trotting leg's load
+     (54 N) lies inside the piston's preload range (docs/uped.md, "Calibration").
      The root joint is planar (x, z, pitch); its origin is rotated +90 deg about x so that pinocchio's planar XY
      plane is the world x-z plane; DART takes the axis (local z = world -y) as the plane normal.
      The hip joints rotate back by -90 deg about x, so every leg frame below is world-aligned at zero pitch.
@@ -21,10 +22,12 @@
     <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
   </joint>
-  <!-- trunk: 3.8 kg box 0.55 m long, 0.10 m high, 0.25 m wide (chosen; UPed frame with electronics and valves) -->
+  <!-- trunk: 6.4 kg box 0.55 m long, 0.10 m high, 0.25 m wide (chosen; UPed frame with electronics, valve manifold
+       and air reservoir). With 3.8 kg (8.4 kg in all) a leg's load (41 N) sat at the low end of the preload range:
+       the legs were rigid from ~4e5 Pa on and online runs from (12 deg, 4e5 Pa) stayed on that plateau half the time. -->
   <link name="trunk">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="3.8"/>
-      <inertia ixx="0.0229583" ixy="0" ixz="0" iyy="0.115583" iyz="0" izz="0.0989583"/></inertial>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="6.4"/>
+      <inertia ixx="0.0386667" ixy="0" ixz="0" iyy="0.194667" iyz="0" izz="0.166667"/></inertial>
   </link>
   <!-- front_left: elbow-back leg -->
   <joint name="front_left_hip" type="revolute">

@@ -27,7 +27,7 @@ def test_total_mass_agrees_and_every_link_has_its_own_mass(model):
     masses = [model.skeleton.getBodyNode(i).getMass() for i in range(model.skeleton.getNumBodyNodes())]
     assert len(masses) == 1 + 3 * 4
     assert len(set(np.round(masses, 6))) > 2  # not DART's default 1 kg everywhere
-    assert model.total_mass_kg == pytest.approx(8.4)
+    assert model.total_mass_kg == pytest.approx(11.0)
 
 
 def test_foot_positions_agree(model):
