@@ -5,6 +5,9 @@
     python -m adaptix_uped.fidelity grid --omega 105  # coarse CoT grid over (r, P_td)
     python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
 
+``--set NAME=VALUE`` (repeatable) passes plant settings, e.g. ``--set description_path=variant.toml
+--set urdf_path=variant.urdf`` to measure a variant of the robot description (docs/uped.md, "Calibration").
+
 Each point: reset(seed), one 5-stride block to walk in, then ``--blocks`` 5-stride blocks
 whose noiseless CoT (Eqs. 4-5) and velocity are averaged, over ``--seeds`` seeds.
 """
@@ -58,11 +61,28 @@ def evaluate(r_deg: float, p_pa: float, omega_deg_s: float = 105.0, blocks: int 
             "swing_normal_force_n": float(np.mean(swing_force)), "invalid": ""}
 
 
+def _plant_settings(pairs: Sequence[str]) -> dict[str, object]:
+    """``NAME=VALUE`` pairs as plant settings; VALUE is read as JSON when it parses (numbers, true/false),
+    else kept as a string (paths)."""
+    import json
+
+    settings: dict[str, object] = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name:
+            raise SystemExit(f"--set expects NAME=VALUE, got {pair!r}")
+        try:
+            settings[name] = json.loads(value)
+        except json.JSONDecodeError:
+            settings[name] = value
+    return settings
+
+
 def _speeds(args) -> None:
     print("| omega (deg/s) | r (deg) | P_td (Pa) | V (m/s) | paper V | CoT | swing contact | swing foot N | pitch range (deg) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for omega, r, p, paper in (*PAPER_POINTS, *MODEL_OPTIMA):
-        e = evaluate(r, p, omega, args.blocks, args.seeds)
+        e = evaluate(r, p, omega, args.blocks, args.seeds, **args.settings)
         print(f"| {omega:.0f} | {r} | {p:.3g} | {e['velocity']:.3f} | {paper} | {e['cot']:.3f} | "
               f"{e['swing_contact_share']:.2f} | {e['swing_normal_force_n']:.1f} | {e['pitch_range_deg']:.1f} |", flush=True)
 
@@ -74,7 +94,7 @@ def _grid(args) -> None:
     share = np.full_like(table, np.nan)
     for i, r in enumerate(rs):
         for j, p in enumerate(ps):
-            e = evaluate(r, p, args.omega, args.blocks, args.seeds)
+            e = evaluate(r, p, args.omega, args.blocks, args.seeds, **args.settings)
             table[i, j], share[i, j] = e["cot"], e["swing_contact_share"]
             if e["invalid"]:
                 print(f"# r={r} P={p:.3g}: invalid ({e['invalid']})", flush=True)
@@ -84,6 +104,11 @@ def _grid(args) -> None:
     print("|---" * (len(ps) + 1) + "|")
     for i, r in enumerate(rs):
         print(f"| {r:g} | " + " | ".join(f"{c:.3f}" for c in table[i]) + " |")
+    print(f"swing-contact share at omega = {args.omega:g} deg/s")
+    print(f"| r \\ P_td | {header} |")
+    print("|---" * (len(ps) + 1) + "|")
+    for i, r in enumerate(rs):
+        print(f"| {r:g} | " + " | ".join(f"{c:.2f}" for c in share[i]) + " |")
     k = np.nanargmin(table)
     i, j = np.unravel_index(k, table.shape)
     print(f"minimum {table[i, j]:.3f} at r = {rs[i]:g} deg, P_td = {ps[j]:.3g} Pa; "
@@ -92,8 +117,9 @@ def _grid(args) -> None:
 
 def _dt(args) -> None:
     for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (15.0, 3e5)):
-        coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001)["cot"]
-        fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005)["cot"]
+        settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
+        coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001, **settings)["cot"]
+        fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005, **settings)["cot"]
         print(f"r = {r:g} deg, P_td = {p:.3g} Pa: CoT {coarse:.4f} at dt = 1 ms, {fine:.4f} at 0.5 ms "
               f"({100 * (fine - coarse) / coarse:+.2f}%)", flush=True)
 
@@ -108,8 +134,11 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--omega", type=float, default=105.0)
         p.add_argument("--r", default="10,12.5,15,17.5,20,22.5,25")
         p.add_argument("--p", default="2,3,4,5,6,8,10", help="P_td values in 1e5 Pa")
+        p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="plant setting, e.g. description_path=variant.toml (repeatable)")
         p.set_defaults(func=func)
     args = parser.parse_args(argv)
+    args.settings = _plant_settings(args.set)
     args.func(args)
 
 
