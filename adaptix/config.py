@@ -148,6 +148,10 @@ def _build(kind: str, name: str, factory, settings: Mapping, field: str):
         return factory(dict(settings))
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, field)) from None
+    except (OSError, ValueError) as exc:
+        # a plugin that cannot be built from these settings (a missing or malformed data file, say):
+        # report it as a config error rather than a traceback
+        raise ConfigError(f"{kind} {name!r} could not be built from {field}: {exc}") from None
 
 
 def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapter: bool = True) -> Setup:

@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import Gait, Plant, Settings
@@ -125,6 +125,13 @@ class UPedSettings(Settings):
     settle_time_s: float = Field(default=0.4, ge=0, description="standing time after a reset before walking")
     description_path: str | None = Field(default=None, description="alternative uped.toml")
     urdf_path: str | None = Field(default=None, description="alternative URDF")
+
+    @field_validator("description_path", "urdf_path")
+    @classmethod
+    def _file_exists(cls, path: str | None) -> str | None:
+        if path is not None and not Path(path).is_file():
+            raise ValueError(f"no such file: {path}")
+        return path
 
 
 def swing_after_liftoff(swing: np.ndarray, in_contact: np.ndarray) -> tuple[np.ndarray, float]:

@@ -319,3 +319,14 @@ def test_ground_change_between_blocks_applies_ahead():
     climbed = plant.skeleton.getPosition(1) - z0
     travelled = sum(r.forward_distance_m for r in records) * math.cos(math.radians(6.0))
     assert climbed > 0.5 * travelled * math.tan(math.radians(6.0))  # the robot walks up the new slope
+
+
+def test_a_missing_or_malformed_description_is_a_config_error(tmp_path):
+    from adaptix.config import ConfigError, RunConfig, resolve
+
+    with pytest.raises(ConfigError, match="plant_settings.description_path.*no such file"):
+        resolve(RunConfig(plant_settings={"description_path": str(tmp_path / "none.toml")}))
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[piston]\narea_m2 =\n")
+    with pytest.raises(ConfigError, match="plant 'uped' could not be built from plant_settings"):
+        resolve(RunConfig(plant_settings={"description_path": str(broken)}))
