@@ -1,0 +1,27 @@
+"""Issue #3, "Done when": `adaptix run` with no arguments runs the paper's main case on UPed and ends
+with a lower CoT than it started with (docs/uped.md, "Online adaptation")."""
+
+import csv
+import json
+
+import numpy as np
+
+from adaptix.cli import main
+
+
+def test_the_default_run_leaves_the_plateau_for_the_valley(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--quiet"]) == 0  # defaults: uped, trot, sgd-tanh, 300 blocks, seed 1
+    summary = json.loads((out / "summary.json").read_text())
+    config = summary["config"]
+    assert (config["plant"], config["gait"], config["adapter"], config["blocks"]) == ("uped", "trot", "sgd-tanh", 300)
+    with open(out / "blocks.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 300 and all(r["valid"] == "1" for r in rows)
+    start = (float(rows[0]["stride_angle"]), float(rows[0]["touchdown_pressure"]))
+    assert start == (12.0, 4.0)  # the paper's initial values (deg, 1e5 Pa)
+    tail = float(np.mean([float(r["cost"]) for r in rows[-100:]]))
+    assert summary["steady_state_mean_cost"] < 0.85 * summary["initial_cost"]  # measured 0.2351 -> 0.1680
+    assert tail < 0.19  # near the 105 deg/s grid minimum, 0.154 at (15 deg, 3e5 Pa)
+    final = summary["final_parameters"]
+    assert 12.5 < final["stride_angle"] < 17.5 and final["touchdown_pressure"] < 3.5  # off the rigid-leg plateau
