@@ -4,6 +4,7 @@
                                                       # optima, then our grids' minima)
     python -m adaptix_uped.fidelity grid --omega 105  # coarse CoT grid over (r, P_td)
     python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
+    python -m adaptix_uped.fidelity dt --grid --p 2,2.5,3,3.5,4,5,6,8,10   # ... over a whole grid
 
 ``--set NAME=VALUE`` (repeatable) passes plant settings, e.g. ``--set description_path=variant.toml
 --set urdf_path=variant.urdf`` to measure a variant of the robot description (docs/uped.md, "Calibration").
@@ -115,7 +116,45 @@ def _grid(args) -> None:
           f"swing-contact share there {share[i, j]:.2f}")
 
 
+def _grid_cot(job: tuple) -> float:
+    """One cell of ``dt --grid`` (a top-level function so that a process pool can run it)."""
+    r, p, omega, blocks, seeds, settings = job
+    return evaluate(r, p, omega, blocks, seeds, **settings)["cot"]
+
+
+def _dt_grid(args) -> None:
+    """The whole (r, P_td) grid at dt = 1 ms and 0.5 ms: the change per cell, in %."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    rs = [float(x) for x in args.r.split(",")]
+    ps = [float(x) * 1e5 for x in args.p.split(",")]
+    settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
+    jobs = [(r, p, args.omega, args.blocks, args.seeds, {**settings, "dt_s": dt})
+            for dt in (0.001, 0.0005) for r in rs for p in ps]
+    # spawn, not fork: DART and numba state must not be copied into the workers
+    with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
+        cots = np.array(list(pool.map(_grid_cot, jobs))).reshape(2, len(rs), len(ps))
+    change = 100 * (cots[1] - cots[0]) / cots[0]
+    header = " | ".join(f"{p / 1e5:g}e5" for p in ps)
+    print(f"CoT change (%) from dt = 1 ms to 0.5 ms at omega = {args.omega:g} deg/s")
+    print(f"| r \\ P_td | {header} |")
+    print("|---" * (len(ps) + 1) + "|")
+    for i, r in enumerate(rs):
+        print(f"| {r:g} | " + " | ".join(f"{c:+.1f}" for c in change[i]) + " |")
+    worst = np.unravel_index(np.nanargmax(np.abs(change)), change.shape)
+    best = [np.unravel_index(np.nanargmin(c), c.shape) for c in cots]
+    print(f"within 2%: {int((np.abs(change) <= 2).sum())} of {change.size} cells; median |change| "
+          f"{np.nanmedian(np.abs(change)):.2f}%; worst {change[worst]:+.1f}% at r = {rs[worst[0]]:g} deg, "
+          f"P_td = {ps[worst[1]]:.3g} Pa")
+    for dt, c, (i, j) in zip((1.0, 0.5), cots, best):
+        print(f"minimum at dt = {dt:g} ms: {c[i, j]:.3f} at r = {rs[i]:g} deg, P_td = {ps[j]:.3g} Pa")
+
+
 def _dt(args) -> None:
+    if args.grid:
+        _dt_grid(args)
+        return
     for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (15.0, 3e5)):
         settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
         coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001, **settings)["cot"]
@@ -136,6 +175,10 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--p", default="2,3,4,5,6,8,10", help="P_td values in 1e5 Pa")
         p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                        help="plant setting, e.g. description_path=variant.toml (repeatable)")
+        if name == "dt":
+            p.add_argument("--grid", action="store_true",
+                           help="compare the whole --r x --p grid instead of the five check points")
+            p.add_argument("--workers", type=int, default=2, help="processes for --grid")
         p.set_defaults(func=func)
     args = parser.parse_args(argv)
     args.settings = _plant_settings(args.set)
