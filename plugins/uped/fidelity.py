@@ -88,9 +88,22 @@ def _speeds(args) -> None:
               f"{e['swing_contact_share']:.2f} | {e['swing_normal_force_n']:.1f} | {e['pitch_range_deg']:.1f} |", flush=True)
 
 
+def _axes(args) -> tuple[list[float], list[float]]:
+    """The grid's stride angles (deg) and touchdown pressures (Pa) from --r and --p."""
+    return [float(x) for x in args.r.split(",")], [float(x) * 1e5 for x in args.p.split(",")]
+
+
+def _print_table(title: str, rs: Sequence[float], ps: Sequence[float], values: np.ndarray, fmt: str) -> None:
+    """A Markdown table: rows r (deg), columns P_td (Pa)."""
+    print(title)
+    print("| r \\ P_td | " + " | ".join(f"{p / 1e5:g}e5" for p in ps) + " |")
+    print("|---" * (len(ps) + 1) + "|")
+    for r, row in zip(rs, values):
+        print(f"| {r:g} | " + " | ".join(format(c, fmt) for c in row) + " |")
+
+
 def _grid(args) -> None:
-    rs = [float(x) for x in args.r.split(",")]
-    ps = [float(x) * 1e5 for x in args.p.split(",")]
+    rs, ps = _axes(args)
     table = np.full((len(rs), len(ps)), np.nan)
     share = np.full_like(table, np.nan)
     for i, r in enumerate(rs):
@@ -99,17 +112,8 @@ def _grid(args) -> None:
             table[i, j], share[i, j] = e["cot"], e["swing_contact_share"]
             if e["invalid"]:
                 print(f"# r={r} P={p:.3g}: invalid ({e['invalid']})", flush=True)
-    header = " | ".join(f"{p / 1e5:g}e5" for p in ps)
-    print(f"CoT at omega = {args.omega:g} deg/s (rows r in deg, columns P_td in Pa)")
-    print(f"| r \\ P_td | {header} |")
-    print("|---" * (len(ps) + 1) + "|")
-    for i, r in enumerate(rs):
-        print(f"| {r:g} | " + " | ".join(f"{c:.3f}" for c in table[i]) + " |")
-    print(f"swing-contact share at omega = {args.omega:g} deg/s")
-    print(f"| r \\ P_td | {header} |")
-    print("|---" * (len(ps) + 1) + "|")
-    for i, r in enumerate(rs):
-        print(f"| {r:g} | " + " | ".join(f"{c:.2f}" for c in share[i]) + " |")
+    _print_table(f"CoT at omega = {args.omega:g} deg/s (rows r in deg, columns P_td in Pa)", rs, ps, table, ".3f")
+    _print_table(f"swing-contact share at omega = {args.omega:g} deg/s", rs, ps, share, ".2f")
     k = np.nanargmin(table)
     i, j = np.unravel_index(k, table.shape)
     print(f"minimum {table[i, j]:.3f} at r = {rs[i]:g} deg, P_td = {ps[j]:.3g} Pa; "
@@ -127,8 +131,7 @@ def _dt_grid(args) -> None:
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
-    rs = [float(x) for x in args.r.split(",")]
-    ps = [float(x) * 1e5 for x in args.p.split(",")]
+    rs, ps = _axes(args)
     settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
     jobs = [(r, p, args.omega, args.blocks, args.seeds, {**settings, "dt_s": dt})
             for dt in (0.001, 0.0005) for r in rs for p in ps]
@@ -136,12 +139,7 @@ def _dt_grid(args) -> None:
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
         cots = np.array(list(pool.map(_grid_cot, jobs))).reshape(2, len(rs), len(ps))
     change = 100 * (cots[1] - cots[0]) / cots[0]
-    header = " | ".join(f"{p / 1e5:g}e5" for p in ps)
-    print(f"CoT change (%) from dt = 1 ms to 0.5 ms at omega = {args.omega:g} deg/s")
-    print(f"| r \\ P_td | {header} |")
-    print("|---" * (len(ps) + 1) + "|")
-    for i, r in enumerate(rs):
-        print(f"| {r:g} | " + " | ".join(f"{c:+.1f}" for c in change[i]) + " |")
+    _print_table(f"CoT change (%) from dt = 1 ms to 0.5 ms at omega = {args.omega:g} deg/s", rs, ps, change, "+.1f")
     worst = np.unravel_index(np.nanargmax(np.abs(change)), change.shape)
     best = [np.unravel_index(np.nanargmin(c), c.shape) for c in cots]
     print(f"within 2%: {int((np.abs(change) <= 2).sum())} of {change.size} cells; median |change| "
