@@ -126,13 +126,12 @@ def _grid_cot(job: tuple) -> float:
     return evaluate(r, p, omega, blocks, seeds, **settings)["cot"]
 
 
-def _dt_grid(args) -> None:
+def _dt_grid(args, settings: dict[str, object]) -> None:
     """The whole (r, P_td) grid at dt = 1 ms and 0.5 ms: the change per cell, in %."""
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context
 
     rs, ps = _axes(args)
-    settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
     jobs = [(r, p, args.omega, args.blocks, args.seeds, {**settings, "dt_s": dt})
             for dt in (0.001, 0.0005) for r in rs for p in ps]
     # spawn, not fork: DART and numba state must not be copied into the workers
@@ -150,11 +149,11 @@ def _dt_grid(args) -> None:
 
 
 def _dt(args) -> None:
+    settings = {k: v for k, v in args.settings.items() if k != "dt_s"}  # dt is what this command varies
     if args.grid:
-        _dt_grid(args)
+        _dt_grid(args, settings)
         return
     for r, p in ((15.0, 4e5), (10.0, 10e5), (25.0, 2e5), (15.0, 2.5e5), (15.0, 3e5)):
-        settings = {k: v for k, v in args.settings.items() if k != "dt_s"}
         coarse = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.001, **settings)["cot"]
         fine = evaluate(r, p, args.omega, args.blocks, args.seeds, dt_s=0.0005, **settings)["cot"]
         print(f"r = {r:g} deg, P_td = {p:.3g} Pa: CoT {coarse:.4f} at dt = 1 ms, {fine:.4f} at 0.5 ms "
