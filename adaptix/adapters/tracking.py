@@ -73,6 +73,15 @@ class TrackingOptions(BaseModel):
     jump_threshold: float = Field(default=4.0, gt=0, description="CUSUM threshold h, in difference scales")
     return_window: int = Field(default=4, ge=1, description="iterations after a return in which a second alarm "
                                "means the plant changed")
+    reject_tol: float = Field(default=0.0, ge=0, description="a step whose pair mean rises more than this many "
+                              "difference scales above the previous pair mean is undone (0: never)")
+    reject_step: float = Field(default=0.0, ge=0, description="only a step longer than this (fraction of a range, "
+                               "largest coordinate) is tested")
+    c_settle: float = Field(default=0.0, ge=0, description="iterations over which the probe floor halves")
+    settle_after: int = Field(default=0, ge=0, description="iterations before the floors start to shrink")
+    settle_gain: float = Field(default=0.0, ge=0, description="a fall of the running level by this many "
+                               "difference scales restarts the settling clock (0: never)")
+    settle_min: float = Field(default=1.0, gt=0, le=1, description="lowest factor on c_min and rho_min")
 
     @model_validator(mode="after")
     def _ordered(self) -> TrackingOptions:
@@ -109,6 +118,12 @@ class TrackingSPSA(Adapter):
         self._best_x = list(self._x)
         self._since_return = 1 << 30  # iterations since the last return to the best centre
         self._y_plus_told: float | None = None
+        self._last_mean: float | None = None  # pair mean of the previous iteration (None: next one is not tested)
+        self._last_x = list(self._x)  # centre of the previous iteration
+        self._last_step = 0.0  # largest coordinate of the last step
+        self._settled = 0  # iterations since the start, the last widening or the last clear progress
+        self._settle_ref: float | None = None  # running level when the settling clock last restarted
+        self.rejects = 0  # steps undone by the acceptance test
         self.jumps = 0  # alarms taken as a changed plant (radii widened)
         self.returns = 0  # alarms answered by going back to the best centre  # radius resets by the change detector
 
@@ -125,13 +140,19 @@ class TrackingSPSA(Adapter):
         else:
             sign = -1.0
         o = self.options
-        lo, hi, ratio = o.c_min, o.c_max, o.c_ratio
+        lo, hi, ratio = o.c_min * self._settle(), o.c_max, o.c_ratio
         x = []
         for xi, r, di in zip(self._x, self._rho, self._delta):
             c = ratio * r
             v = xi + sign * (hi if c > hi else (lo if c < lo else c)) * di
             x.append(1.0 if v > 1.0 else (0.0 if v < 0.0 else v))
         return self.box.from_unit(x)
+
+    def _settle(self) -> float:
+        o = self.options
+        if not o.c_settle:
+            return 1.0
+        return max(o.settle_min, o.c_settle / (o.c_settle + max(0, self._settled - o.settle_after)))
 
     def _observe(self, values: Mapping[str, float], cost: float) -> None:
         if self._y_plus is None:
@@ -145,20 +166,36 @@ class TrackingSPSA(Adapter):
         if not self._scale2 > 0:
             return  # no difference seen yet: nothing to learn from
         scale = math.sqrt(self._scale2)
+        mean = (self._y_plus_told + cost) / 2
+        self._settled += 1
+        if (o.reject_tol and self._last_mean is not None and self._last_step > o.reject_step
+                and mean > self._last_mean + o.reject_tol * scale):
+            # trust-region acceptance test on the pair means: the last step made things much worse
+            self._x = list(self._last_x)
+            self._rho = [max(o.rho_min, r * o.shrink) for r in self._rho]
+            self._last_mean = None
+            self.rejects += 1
+            return
+        self._last_mean, self._last_x = mean, list(self._x)
         z = max(-o.z_max, min(o.z_max, d / scale))
         end_of_round = self._iterations % self._rounds == 0
+        rho_low = o.rho_min * self._settle()
+        step = 0.0
         for i, di in enumerate(self._delta):
             u = z * di
-            self._x[i] = min(1.0, max(0.0, self._x[i] - self._rho[i] * max(-o.u_max, min(o.u_max, u))))
+            xi = self._x[i]
+            self._x[i] = min(1.0, max(0.0, xi - self._rho[i] * max(-o.u_max, min(o.u_max, u))))
+            step = max(step, abs(self._x[i] - xi))
             self._sum[i] += u
             if end_of_round:
                 agreement = self._sum[i] * self._previous[i]
                 if agreement > 0:
                     self._rho[i] = min(o.rho_max, self._rho[i] * o.grow)
                 elif agreement < 0:
-                    self._rho[i] = max(o.rho_min, self._rho[i] * o.shrink)
+                    self._rho[i] = max(rho_low, self._rho[i] * o.shrink)
                 self._previous[i], self._sum[i] = self._sum[i], 0.0
-        self._watch((self._y_plus_told + cost) / 2, scale)
+        self._last_step = step
+        self._watch(mean, scale)
 
     def _watch(self, level: float, scale: float) -> None:
         """A one-sided CUSUM (Page 1954) of the pair means above the best running level,
@@ -171,6 +208,8 @@ class TrackingSPSA(Adapter):
         self._level = level if self._level is None else self._level + o.baseline_rate * (level - self._level)
         if self._best_level is None or self._level < self._best_level:
             self._best_level, self._best_x = self._level, list(self._x)
+        if o.settle_gain and (self._settle_ref is None or self._level < self._settle_ref - o.settle_gain * scale):
+            self._settled, self._settle_ref = 0, self._level
         self._cusum = max(0.0, self._cusum + (level - self._best_level) / scale - o.jump_slack)
         self._since_return += 1
         if self._cusum <= o.jump_threshold:
@@ -180,9 +219,11 @@ class TrackingSPSA(Adapter):
             self._rho = [max(r, o.rho0) for r in self._rho]
             self._best_level, self._best_x = self._level, list(self._x)
             self._since_return = o.return_window + 1
+            self._settled, self._settle_ref = 0, None
             self.jumps += 1
         else:
             self._x = list(self._best_x)
+            self._last_mean = None
             self._since_return = 0
             self.returns += 1
 
@@ -196,7 +237,9 @@ class TrackingSPSA(Adapter):
                 "scale2": self._scale2, "signs": list(self._signs), "sum": list(self._sum), "delta": list(self._delta), "y_plus": self._y_plus,
                 "iterations": self._iterations, "level": self._level, "cusum": self._cusum, "jumps": self.jumps,
                 "best_level": self._best_level, "best_x": list(self._best_x), "since_return": self._since_return,
-                "returns": self.returns,
+                "returns": self.returns, "last_mean": self._last_mean, "last_x": list(self._last_x),
+                "last_step": self._last_step,
+                "settled": self._settled, "settle_ref": self._settle_ref, "rejects": self.rejects,
                 "y_plus_told": self._y_plus_told, "rng": self._rng.bit_generator.state}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
@@ -216,6 +259,12 @@ class TrackingSPSA(Adapter):
         self._best_x = [float(v) for v in state["best_x"]]
         self._since_return = int(state["since_return"])
         self.returns = int(state["returns"])
+        self._last_mean = None if state["last_mean"] is None else float(state["last_mean"])
+        self._last_x = [float(v) for v in state["last_x"]]
+        self._last_step = float(state["last_step"])
+        self._settled = int(state["settled"])
+        self._settle_ref = None if state["settle_ref"] is None else float(state["settle_ref"])
+        self.rejects = int(state["rejects"])
         self._y_plus_told = None if state["y_plus_told"] is None else float(state["y_plus_told"])
         self._rng.bit_generator.state = state["rng"]
 
