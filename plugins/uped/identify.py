@@ -225,29 +225,45 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
             "conditions": conditions, "figure3": figure3, "speeds": speeds}
 
 
+#: The values chosen before the identification (uped.toml and UPedSettings at commit 8b0c9b2, each line of
+#: uped.toml says why): the optimiser's fixed start, so that the documented command asks for the same
+#: candidates (and resumes the same stored experiment) whatever values ship now.
+PRIOR = {("piston", "area_m2"): 1.5e-4, ("piston", "chamber_length_m"): 0.10,
+         ("piston", "linear_spring_n_per_m"): 800.0, ("motor", "resistance_ohm"): 0.611,
+         ("controller", "kp_a_per_rad"): 40.0, ("knee", "stiffness_nm_per_rad"): 40.0,
+         ("settings", "recharge_lead_s"): 0.030, ("retraction", "supply_pressure_pa"): 5.0e5}
+
+
+def _theta(values: Mapping[tuple[str, str], float], unknowns: Sequence[Unknown]) -> list[float]:
+    return [min(max(u.coordinate(values[(u.section, u.key)]), 0.0), 1.0) for u in unknowns]
+
+
+def prior_theta(unknowns: Sequence[Unknown] = UNKNOWNS) -> list[float]:
+    """The scaled coordinates of ``PRIOR``: the optimiser's start."""
+    return _theta(PRIOR, unknowns)
+
+
 def current_theta(unknowns: Sequence[Unknown] = UNKNOWNS) -> list[float]:
-    """The scaled coordinates of the shipped uped.toml and settings (the optimiser's start)."""
+    """The scaled coordinates of the shipped uped.toml and settings (the identified values, once adopted)."""
     from .description import load_description
     from .settings import UPedSettings
 
     description = load_description().model_dump()
     settings = UPedSettings().model_dump()
-    out = []
-    for unknown in unknowns:
-        value = settings[unknown.key] if unknown.section == "settings" else description[unknown.section][unknown.key]
-        out.append(min(max(unknown.coordinate(value), 0.0), 1.0))
-    return out
+    values = {(u.section, u.key): settings[u.key] if u.section == "settings" else description[u.section][u.key]
+              for u in unknowns}
+    return _theta(values, unknowns)
 
 
 def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: float = 0.2, seed: int = 1,
              duration_s: float = 2.0, log=print) -> dict:
-    """CMA-ES over ``UNKNOWNS`` from the shipped values; returns the best candidate measured."""
+    """CMA-ES over ``UNKNOWNS`` from ``PRIOR``; returns the best candidate measured."""
     try:
         import cma
     except ImportError as exc:
         raise SystemExit(f"the identification needs the cma package ({exc}): pip install 'adaptix[identify]'") from None
 
-    x0 = current_theta()
+    x0 = prior_theta()
     identity = {"unknowns": [u.__dict__ for u in UNKNOWNS], "structure": STRUCTURE, "x0": x0, "sigma": sigma,
                 "popsize": popsize, "duration_s": duration_s}
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes

@@ -58,8 +58,10 @@ class UPedSettings(Settings):
     min_trunk_clearance_m: float = Field(
         default=0.07, description="trunk centre closer than this to the ground is 'trunk on the ground' (half height 0.05 m)"
     )
+    # "retract_held" since the identification (docs/uped.md, "Who lifts the robot uphill"): the held
+    # charge lets the legs' air do part of the lifting; "retract" was the default before
     swing_valve: Literal["retract", "retract_held", "vent", "supply"] = Field(
-        default="retract",
+        default="retract_held",
         description="valve state in swing before the recharge: rod side to the retraction supply and cap side "
         "vented (the double-acting piston retracts the leg; with 'retract_held' the rod side also holds it retracted "
         "while the cap side is charged, until the planned touchdown), cap side vented only, or cap side on the P_td supply",
@@ -69,7 +71,7 @@ class UPedSettings(Settings):
         description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"
     )
     recharge_lead_s: float = Field(
-        default=0.030, gt=0,
+        default=0.020367, gt=0,  # identified (docs/uped.md, "Identification"); 0.030 chosen before
         description="swing_valve 'retract': the cap side is charged to P_td (rod side vented) this long before the "
         "planned touchdown (at most the whole swing), plus recharge_lead_pressure_s, extending the retracted leg "
         "to its full-extension stop",

@@ -1,5 +1,6 @@
 """The fidelity command (python -m adaptix_uped.fidelity) that measures docs/uped.md's figures."""
 
+import re
 import pytest
 
 from adaptix_uped import fidelity
@@ -25,8 +26,9 @@ def test_a_variant_description_changes_the_numbers(tmp_path):
 
     variant = tmp_path / "variant.toml"
     text = (robot_dir("uped") / "uped.toml").read_text()
-    assert "kp_a_per_rad = 40.0" in text
-    variant.write_text(text.replace("kp_a_per_rad = 40.0", "kp_a_per_rad = 90.0"))
+    stiffer, count = re.subn(r"^kp_a_per_rad = .*$", "kp_a_per_rad = 90.0", text, flags=re.M)
+    assert count == 1
+    variant.write_text(stiffer)
     base = fidelity.evaluate(15, 3.0, 105.0, 1, (0,))
     stiff = fidelity.evaluate(15, 3.0, 105.0, 1, (0,), description_path=str(variant))
     assert stiff["cot"] != base["cot"]

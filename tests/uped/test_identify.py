@@ -91,3 +91,21 @@ def test_a_condition_that_never_walks_scores_the_penalty(monkeypatch):
     m = identify.measure(None, current_theta(), rows=TABLE2[4:5])
     assert m["conditions"][0]["terms"] == [25.0, 25.0, 25.0] and m["conditions"][0]["model"] is None
     assert math.isclose(m["objective"], 75.0 + 25.0 + 25.0)
+
+
+def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prior():
+    """uped.toml and the settings ship docs/identify's best candidate; the optimiser starts from PRIOR."""
+    import json
+    from pathlib import Path
+
+    best = json.loads((Path(__file__).parents[2] / "docs" / "identify" / "identify-best.json").read_text())
+    for unknown, shipped, identified in zip(UNKNOWNS, current_theta(), best["theta"], strict=True):
+        # uped.toml holds 6 significant figures of the candidate
+        assert unknown.value(shipped) == pytest.approx(unknown.value(identified), rel=1e-5), unknown.name
+    from adaptix_uped.settings import UPedSettings
+
+    assert UPedSettings().swing_valve == best["settings"]["swing_valve"] == identify.STRUCTURE["swing_valve"]
+    prior = identify.prior_theta()
+    assert prior != pytest.approx(current_theta())
+    assert [u.value(x) for u, x in zip(UNKNOWNS, prior)] == pytest.approx(
+        [identify.PRIOR[(u.section, u.key)] for u in UNKNOWNS])

@@ -21,7 +21,10 @@ def test_the_default_run_leaves_the_plateau_for_the_valley(tmp_path):
     start = (float(rows[0]["stride_angle"]), float(rows[0]["touchdown_pressure"]))
     assert start == (12.0, 4.0)  # the paper's initial values (deg, 1e5 Pa)
     tail = float(np.mean([float(r["cost"]) for r in rows[-100:]]))
-    assert summary["steady_state_mean_cost"] < 0.85 * summary["initial_cost"]  # measured 0.2351 -> 0.1680
-    assert tail < 0.19  # near the 105 deg/s grid minimum, 0.154 at (15 deg, 3e5 Pa)
+    assert summary["steady_state_mean_cost"] < 0.85 * summary["initial_cost"]  # measured 0.2647 -> 0.2112
+    # within 5% of the 105 deg/s grid minimum, 0.2070 at (14 deg, 3.5e5 Pa) (1 deg x 0.5e5 Pa, 30 s a point;
+    # docs/uped.md); measured 0.2112, 2.0% above it
+    assert tail < 1.05 * 0.2070
     final = summary["final_parameters"]
-    assert 12.5 < final["stride_angle"] < 17.5 and final["touchdown_pressure"] < 3.5  # off the rigid-leg plateau
+    # in the valley, below the rigid-leg plateau that begins at ~4e5 Pa; measured (15.1 deg, 3.33e5 Pa)
+    assert 12.5 < final["stride_angle"] < 17.5 and final["touchdown_pressure"] < 3.9
