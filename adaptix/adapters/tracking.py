@@ -28,9 +28,24 @@ With the cost difference ``d = y_plus - y_minus``:
   radius is wide (a gradient of the cost smoothed over ruggedness), narrow once it
   settles (little cost spent probing).
 
+* **acceptance test**: after a long step (one coordinate moved more than
+  ``reject_step``), the new centre's pair mean ``(y_plus + y_minus) / 2`` is compared
+  with the previous centre's; if it rose by more than ``reject_tol`` difference scales,
+  the step is undone and the radii narrow (a trust region's test of the actual against
+  the expected change, with noise). It keeps one large early step from carrying the
+  centre over a narrow valley's wall onto a plateau;
+* **settling** (opt-in, ``settle_iterations > 0``; off by default because it slows
+  problems that progress slowly, docs/adapters.md): the floors ``c_min`` and ``rho_min`` are multiplied by
+  ``T / (T + k)`` (at least ``settle_min``), k the iterations since the running level
+  last fell by ``settle_gain`` difference scales (or since a changed plant): the decaying
+  gains of SPSA, restarted by progress. Once settled, smaller probes cost less on a
+  kinked minimum and hold the centre closer to it;
 * **change detector** (``_watch``): a CUSUM of the pair means above the best running
   level; an alarm first sends the centre back to where that best level was measured,
-  a second alarm soon after widens every radius to ``rho0`` (the optimum moved).
+  a second alarm soon after widens every radius to ``rho0`` (the optimum moved) and
+  restarts the running level at the current pair mean (the lagged level, still
+  climbing to the changed plant's, would otherwise read as a fall from the best and
+  send the centre back to the old optimum).
 
 ``rho_min`` keeps a floor under the steps so the adapter never stops listening:
 with the detector, it is what follows a drifting or jumping optimum. Every proposal is
@@ -73,15 +88,16 @@ class TrackingOptions(BaseModel):
     jump_threshold: float = Field(default=4.0, gt=0, description="CUSUM threshold h, in difference scales")
     return_window: int = Field(default=4, ge=1, description="iterations after a return in which a second alarm "
                                "means the plant changed")
-    reject_tol: float = Field(default=0.0, ge=0, description="a step whose pair mean rises more than this many "
+    reject_tol: float = Field(default=2.0, ge=0, description="a long step whose pair mean rises more than this many "
                               "difference scales above the previous pair mean is undone (0: never)")
-    reject_step: float = Field(default=0.0, ge=0, description="only a step longer than this (fraction of a range, "
-                               "largest coordinate) is tested")
-    c_settle: float = Field(default=0.0, ge=0, description="iterations over which the probe floor halves")
-    settle_after: int = Field(default=0, ge=0, description="iterations before the floors start to shrink")
-    settle_gain: float = Field(default=0.0, ge=0, description="a fall of the running level by this many "
-                               "difference scales restarts the settling clock (0: never)")
-    settle_min: float = Field(default=1.0, gt=0, le=1, description="lowest factor on c_min and rho_min")
+    reject_step: float = Field(default=0.06, ge=0, description="a step is long when one coordinate moves more than "
+                               "this (fraction of its range)")
+    settle_iterations: float = Field(default=0.0, ge=0, description="T of the settling factor T / (T + k) on c_min "
+                                     "and rho_min, k the iterations without progress (0, the default: no settling; "
+                                     "docs/adapters.md measures 100)")
+    settle_gain: float = Field(default=0.5, ge=0, description="progress: a fall of the running level by this many "
+                               "difference scales since the clock last restarted")
+    settle_min: float = Field(default=0.4, gt=0, le=1, description="lowest settling factor")
 
     @model_validator(mode="after")
     def _ordered(self) -> TrackingOptions:
@@ -149,10 +165,12 @@ class TrackingSPSA(Adapter):
         return self.box.from_unit(x)
 
     def _settle(self) -> float:
+        """Factor on the floors c_min and rho_min: T / (T + k) after k iterations without
+        progress (SPSA's decaying gains, restarted by progress or a changed plant)."""
         o = self.options
-        if not o.c_settle:
+        if not o.settle_iterations:
             return 1.0
-        return max(o.settle_min, o.c_settle / (o.c_settle + max(0, self._settled - o.settle_after)))
+        return max(o.settle_min, o.settle_iterations / (o.settle_iterations + self._settled))
 
     def _observe(self, values: Mapping[str, float], cost: float) -> None:
         if self._y_plus is None:
@@ -170,7 +188,8 @@ class TrackingSPSA(Adapter):
         self._settled += 1
         if (o.reject_tol and self._last_mean is not None and self._last_step > o.reject_step
                 and mean > self._last_mean + o.reject_tol * scale):
-            # trust-region acceptance test on the pair means: the last step made things much worse
+            # acceptance test (a trust region's, on the pair means): the long last step made the
+            # cost much worse, e.g. from a narrow valley's floor over its wall; undo it, narrow the radii
             self._x = list(self._last_x)
             self._rho = [max(o.rho_min, r * o.shrink) for r in self._rho]
             self._last_mean = None
@@ -217,7 +236,10 @@ class TrackingSPSA(Adapter):
         self._cusum = 0.0
         if self._since_return <= o.return_window:
             self._rho = [max(r, o.rho0) for r in self._rho]
-            self._best_level, self._best_x = self._level, list(self._x)
+            # the running level restarts at this pair mean: the lagged level, still climbing
+            # to the changed plant's, would read as a fall from the best and send the centre back
+            self._level = level
+            self._best_level, self._best_x = level, list(self._x)
             self._since_return = o.return_window + 1
             self._settled, self._settle_ref = 0, None
             self.jumps += 1
