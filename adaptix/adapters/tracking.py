@@ -23,7 +23,10 @@ With the cost difference ``d = y_plus - y_minus``:
   disagrees, within ``[rho_min, rho_max]``. A consistent slope (far from the
   optimum, or after it moved) widens the radius geometrically; noise around the
   optimum flips the signs and narrows it, so the centre settles;
-* **step**: ``x_i <- clip(x_i - rho_i clip(u_i, +-u_max), 0, 1)``;
+* **step**: ``x_i <- clip(x_i - rho_i clip(u_i, +-u_max), 0, 1)``; during the first
+  ``warmup`` iterations the clip is one radius (+-1): the difference scale is then
+  still a guess from a few differences, and one surprising difference would otherwise
+  carry the centre 2.5 radii;
 * **perturbation**: ``c_i = clip(c_ratio rho_i, c_min, c_max)``: wide while the
   radius is wide (a gradient of the cost smoothed over ruggedness), narrow once it
   settles (little cost spent probing).
@@ -88,6 +91,8 @@ class TrackingOptions(BaseModel):
     jump_threshold: float = Field(default=4.0, gt=0, description="CUSUM threshold h, in difference scales")
     return_window: int = Field(default=4, ge=1, description="iterations after a return in which a second alarm "
                                "means the plant changed")
+    warmup: int = Field(default=10, ge=0, description="first iterations, while the difference scale is still "
+                        "a guess, in which u_i is clipped to +-1 (one trust radius)")
     reject_tol: float = Field(default=2.0, ge=0, description="a long step whose pair mean rises more than this many "
                               "difference scales above the previous pair mean is undone (0: never)")
     reject_step: float = Field(default=0.06, ge=0, description="a step is long when one coordinate moves more than "
@@ -200,10 +205,11 @@ class TrackingSPSA(Adapter):
         end_of_round = self._iterations % self._rounds == 0
         rho_low = o.rho_min * self._settle()
         step = 0.0
+        u_max = 1.0 if self._iterations <= o.warmup else o.u_max
         for i, di in enumerate(self._delta):
             u = z * di
             xi = self._x[i]
-            self._x[i] = min(1.0, max(0.0, xi - self._rho[i] * max(-o.u_max, min(o.u_max, u))))
+            self._x[i] = min(1.0, max(0.0, xi - self._rho[i] * max(-u_max, min(u_max, u))))
             step = max(step, abs(self._x[i] - xi))
             self._sum[i] += u
             if end_of_round:

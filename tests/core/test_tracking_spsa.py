@@ -105,6 +105,52 @@ def test_rejects_bad_options():
         adaptix.make_adapter("tracking-spsa", SPECS, {"no_such_option": 1})
 
 
+def test_a_long_step_that_makes_the_cost_much_worse_is_undone():
+    # one parameter; a wide first radius so the first step is long (> reject_step, 6 % of the range)
+    a = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]),
+                     {"rho0": 0.1}, seed=0)
+    start = a.centre["x"]
+    a.ask(); a.tell(1.0)
+    a.ask(); a.tell(0.0)  # a clear slope: the centre takes a long step
+    stepped = a.centre["x"]
+    assert abs(stepped - start) > 0.06
+    a.ask(); a.tell(10.0)
+    a.ask(); a.tell(10.0)  # the pair mean there is far above the last one (0.5): over a wall
+    assert a.rejects == 1
+    assert a.centre["x"] == start  # back where the last good pair was measured
+    assert a._rho == [pytest.approx(0.1 * 0.6)]  # and a narrower radius
+
+
+def test_small_steps_are_not_tested():
+    # a small step (rho0 = 0.02, so at most 0.05 of the range) followed by a rise: no undo,
+    # the change detector deals with a cost that stays high
+    a = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]),
+                     {"rho0": 0.02}, seed=0)
+    for cost in (1.0, 0.0, 10.0, 10.0):
+        a.ask(); a.tell(cost)
+    assert a.rejects == 0
+
+
+def test_settling_shrinks_the_probes_when_nothing_improves():
+    # opt-in: after k iterations without progress the probe floor is c_min T / (T + k), at least settle_min c_min
+    opts = {"settle_iterations": 10, "settle_gain": 0.0, "settle_min": 0.4}
+    a = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]), opts, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(2 * 60):  # pure noise: the radius falls to its floor, nothing improves
+        a.ask(); a.tell(float(rng.normal()))
+    assert _probe_half_spacing(a) == pytest.approx(0.01 * 0.4)
+    plain = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]), seed=0)
+    for _ in range(2 * 60):
+        plain.ask(); plain.tell(float(rng.normal()))
+    assert _probe_half_spacing(plain) >= 0.01  # by default the floor stays c_min
+
+
+def _probe_half_spacing(adapter):
+    plus = adapter.ask()["x"]; adapter.tell(0.0)
+    minus = adapter.ask()["x"]; adapter.tell(0.0)
+    return abs(plus - minus) / 2
+
+
 def _suite(tmp_path, plant, runs, change=None):
     store = RunStore(tmp_path / f"{plant}.db")
     schedule = [] if change is None else [{"block": 151, "plant_settings": change}]
