@@ -34,11 +34,11 @@ With the cost difference ``d = y_plus - y_minus``:
 * **acceptance test**: after a long step (one coordinate moved more than
   ``reject_step``), the new centre's pair mean ``(y_plus + y_minus) / 2`` is compared
   with the previous centre's; if it rose by more than ``reject_tol`` difference scales,
-  the step is undone and the radii narrow (a trust region's test of the actual against
-  the expected change, with noise). It keeps one large early step from carrying the
+  the step is undone and the radii narrow (a trust region's acceptance test, the
+  actual change judged against the noise scale). It keeps one large early step from carrying the
   centre over a narrow valley's wall onto a plateau;
-* **settling** (opt-in, ``settle_iterations > 0``; off by default because it slows
-  problems that progress slowly, docs/adapters.md): the floors ``c_min`` and ``rho_min`` are multiplied by
+* **settling** (``settle_iterations = 0`` turns it off; it slows problems that progress
+  slowly under heavy noise, docs/adapters.md): the floors ``c_min`` and ``rho_min`` are multiplied by
   ``T / (T + k)`` (at least ``settle_min``), k the iterations since the running level
   last fell by ``settle_gain`` difference scales (or since a changed plant): the decaying
   gains of SPSA, restarted by progress. Once settled, smaller probes cost less on a
@@ -97,9 +97,8 @@ class TrackingOptions(BaseModel):
                               "difference scales above the previous pair mean is undone (0: never)")
     reject_step: float = Field(default=0.06, ge=0, description="a step is long when one coordinate moves more than "
                                "this (fraction of its range)")
-    settle_iterations: float = Field(default=0.0, ge=0, description="T of the settling factor T / (T + k) on c_min "
-                                     "and rho_min, k the iterations without progress (0, the default: no settling; "
-                                     "docs/adapters.md measures 100)")
+    settle_iterations: float = Field(default=100.0, ge=0, description="T of the settling factor T / (T + k) on "
+                                     "c_min and rho_min, k the iterations without progress (0: no settling)")
     settle_gain: float = Field(default=0.5, ge=0, description="progress: a fall of the running level by this many "
                                "difference scales since the clock last restarted")
     settle_min: float = Field(default=0.4, gt=0, le=1, description="lowest settling factor")

@@ -49,6 +49,17 @@ def parse_step(text: str) -> dict:
     return parse_change(text)
 
 
+def merge_steps(steps) -> list[dict]:
+    """Several ``--change`` at one block as one schedule step (a schedule has one step per block)."""
+    merged: dict[int, dict] = {}
+    for step in steps:
+        into = merged.setdefault(step["block"], {"block": step["block"]})
+        for key in ("plant_settings", "gait_settings"):
+            if key in step:
+                into.setdefault(key, {}).update(step[key])
+    return list(merged.values())
+
+
 def main(args) -> int:
     from ..config import ConfigError, RunConfig, load_config, resolve
     from ..experiments.compare import run_compare, stored_optimum
@@ -66,7 +77,7 @@ def main(args) -> int:
         if args.runs < 1:
             raise ValueError("--runs must be at least 1")
         config = load_config(args.config, run_overrides(args, blocks=args.blocks))
-        steps = [parse_step(c) for c in args.change]
+        steps = merge_steps(parse_step(c) for c in args.change)
         if steps:
             config = RunConfig.model_validate({**config.model_dump(), "schedule": [
                 *[s.model_dump() for s in config.schedule], *steps]})

@@ -157,3 +157,14 @@ def test_suite_plants():
     from adaptix.registry import default_registry
 
     assert {"landscape-rugged", "landscape-moving"} <= set(default_registry().names("plants"))
+
+
+def test_two_changes_at_one_block_are_one_schedule_step():
+    # the docs' moving-optimum command: both shifts at block 151 (a schedule takes one step per block)
+    from adaptix.cli.compare import merge_steps, parse_step
+
+    steps = merge_steps(parse_step(c) for c in ["151:optimum_shift_stride_angle_deg=3",
+                                                "151:optimum_shift_touchdown_pressure=1.5", "201:gait.x=2"])
+    assert steps == [{"block": 151, "plant_settings": {"optimum_shift_stride_angle_deg": 3,
+                                                       "optimum_shift_touchdown_pressure": 1.5}},
+                     {"block": 201, "gait_settings": {"x": 2}}]

@@ -132,17 +132,18 @@ def test_small_steps_are_not_tested():
 
 
 def test_settling_shrinks_the_probes_when_nothing_improves():
-    # opt-in: after k iterations without progress the probe floor is c_min T / (T + k), at least settle_min c_min
+    # after k iterations without progress the probe floor is c_min T / (T + k), at least settle_min c_min
     opts = {"settle_iterations": 10, "settle_gain": 0.0, "settle_min": 0.4}
     a = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]), opts, seed=0)
     rng = np.random.default_rng(0)
     for _ in range(2 * 60):  # pure noise: the radius falls to its floor, nothing improves
         a.ask(); a.tell(float(rng.normal()))
     assert _probe_half_spacing(a) == pytest.approx(0.01 * 0.4)
-    plain = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]), seed=0)
+    plain = TrackingSPSA(ParameterSpace([ParameterSpec(name="x", initial=0.5, lower=0.0, upper=1.0, step=0.1)]),
+                         {"settle_iterations": 0}, seed=0)
     for _ in range(2 * 60):
         plain.ask(); plain.tell(float(rng.normal()))
-    assert _probe_half_spacing(plain) >= 0.01  # by default the floor stays c_min
+    assert _probe_half_spacing(plain) >= 0.01  # without settling the floor stays c_min
 
 
 def _probe_half_spacing(adapter):
@@ -176,11 +177,11 @@ def test_targets_after_the_optimum_moves(tmp_path):
     assert s["max_recovery_blocks"] <= 25
 
 
-def test_rugged_landscape_reached_in_every_run(tmp_path):
+def test_targets_on_the_rugged_landscape(tmp_path):
     s = _suite(tmp_path, "landscape-rugged", 20)
     assert s["reached_5pct_share"] == 1.0
-    # the steady-state target (<= 4 %) is not met: docs/adapters.md gives the measured figure
-    assert s["steady_excess_pct"][0] < 6.0
+    # the target, met by 0.1 % on these seeds (docs/adapters.md: 3.9 %); 4.6 % without settling
+    assert s["steady_excess_pct"][0] <= 4.0
 
 
 def test_example_shop_pricing_runs_outside_robots():
