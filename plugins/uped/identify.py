@@ -36,6 +36,16 @@ Objective (explicit; smaller is better, 1 per term where a target of section 3 i
     where (r_min, P_min) is the grid's lowest valid point; a condition with no valid point
     scores 25 in each of its terms.
 
+Stage 2 (``--stage 2``, the default since stage 1 was adopted)
+    Eleven unknowns (``UNKNOWNS_STAGE2``: stage 1's eight, the lead per inverse gauge pressure,
+    the piston rod's cross-section, so that the rod-side annulus follows the bore, and a trunk
+    mass factor), from stage 1's best. Its Figure 3 sweep is a 5 x 6 grid through the three
+    minima, and J adds two terms on it (``shape_terms``): each of Figure 3's minima should be a
+    local minimum, ((CoT / lowest neighbour - 1) / 0.05)^2 when above it, and no cliffs that
+    Figure 3 does not show, ((jump - 0.25) / 0.25)^2 per neighbouring pair whose relative jump
+    exceeds 0.25 (mean over pairs). Stage 1 compared the CoT at the three points only, and its
+    best still has the soft/rigid cliff at ~4e5 Pa.
+
 Optimiser
     CMA-ES (the ``cma`` package) in coordinates scaled to [0, 1] over each unknown's range
     (log-scaled where the range spans a factor), seeded: a rerun asks for the same candidates,
@@ -120,17 +130,32 @@ UNKNOWNS = (
 #: held retracted until the planned touchdown, so that the legs' air can do work in stance.
 STRUCTURE = {"swing_valve": "retract_held"}
 
+#: The values chosen before the identification (uped.toml and UPedSettings at commit 8b0c9b2, each line of
+#: uped.toml says why): the optimiser's fixed start, so that the documented command asks for the same
+#: candidates (and resumes the same stored experiment) whatever values ship now.
+PRIOR = {("piston", "area_m2"): 1.5e-4, ("piston", "chamber_length_m"): 0.10,
+         ("piston", "linear_spring_n_per_m"): 800.0, ("motor", "resistance_ohm"): 0.611,
+         ("controller", "kp_a_per_rad"): 40.0, ("knee", "stiffness_nm_per_rad"): 40.0,
+         ("settings", "recharge_lead_s"): 0.030, ("retraction", "supply_pressure_pa"): 5.0e5}
+
 
 def candidate_settings(theta: Sequence[float], unknowns: Sequence[Unknown] = UNKNOWNS) -> dict:
     """The plant settings of candidate ``theta`` (scaled coordinates)."""
     overrides: dict[str, dict[str, float]] = {}
     settings: dict = {}
+    rod_area_m2 = None
     for unknown, u in zip(unknowns, theta, strict=True):
         value = unknown.value(u)
         if unknown.section == "settings":
             settings[unknown.key] = value
+        elif unknown.section == "mass_scale":
+            settings.setdefault("mass_scale", {})[unknown.key] = value
+        elif unknown.section == "derived":
+            rod_area_m2 = value  # the annulus follows the bore: set below, once the bore is known
         else:
             overrides.setdefault(unknown.section, {})[unknown.key] = value
+    if rod_area_m2 is not None:
+        overrides.setdefault("retraction", {})["rod_side_area_m2"] = overrides["piston"]["area_m2"] - rod_area_m2
     settings["description_overrides"] = overrides
     return {**STRUCTURE, **settings}
 
@@ -144,6 +169,78 @@ def condition_axes(row: Table2Row) -> list[GridAxis]:
 
 
 FIGURE3_AXES = [GridAxis(R, (15.0, 16.5, 20.75), "deg"), GridAxis(P, (2.5, 6.25), "1e5 Pa")]
+
+#: Stage 2 (docs/uped.md, "Stage 2"): three more unknowns, and the shape of Figure 3's surface in the objective.
+UNKNOWNS_STAGE2 = UNKNOWNS + (
+    Unknown("lead per inverse gauge pressure", "settings", "recharge_lead_pressure_pas", 0.0, 3000.0, False,
+            "0-30 ms more lead at 1e5 Pa gauge: the charge fired earlier where its net force is small"),
+    Unknown("rod cross-section", "derived", "rod_area_m2", 1.3e-5, 7.9e-5, True,
+            "4-10 mm piston rods (ISO 6432: 4-10 mm for 10-25 mm bores); the rod-side annulus is the bore area "
+            "minus it, so the hold's force follows the bore (stage 1 kept the annulus at 1.2e-4 m^2, which with "
+            "its 17.6 mm bore meant a 12.6 mm rod)"),
+    Unknown("trunk mass factor", "mass_scale", "trunk", 0.8, 1.25, False,
+            "the trunk's 6.4 kg (chosen: frame, valves, tubing, the tether) +-20-25%; the legs keep theirs"),
+)
+
+#: Stage 2's start: stage 1's best (what uped.toml ships since its adoption), the lead and the trunk at the
+#: values chosen before, the rod at the range's 10 mm, the nearest to stage 1's annulus (1.2e-4 m^2 with its
+#: bore, a 12.6 mm rod; the 6 mm rod of uped.toml's retraction comment started at J = 12.7 instead).
+STAGE1_BEST = {("piston", "area_m2"): 0.000244083, ("piston", "chamber_length_m"): 0.0923417,
+               ("piston", "linear_spring_n_per_m"): 456.478, ("motor", "resistance_ohm"): 0.470609,
+               ("controller", "kp_a_per_rad"): 30.9599, ("knee", "stiffness_nm_per_rad"): 28.9195,
+               ("settings", "recharge_lead_s"): 0.020367, ("retraction", "supply_pressure_pa"): 515647.0}
+STAGE2_START = {**STAGE1_BEST, ("settings", "recharge_lead_pressure_pas"): 1200.0,
+                ("derived", "rod_area_m2"): 7.9e-5, ("mass_scale", "trunk"): 1.0}
+
+#: Stage 2's Figure 3 sweep: a 5 x 6 grid through the three minima, for the shape terms.
+FIGURE3_SHAPE_AXES = [GridAxis(R, (13.0, 15.0, 16.5, 18.5, 20.75), "deg"),
+                      GridAxis(P, (2.5, 3.5, 4.5, 5.25, 6.25, 7.25), "1e5 Pa")]
+#: a Figure 3 minimum may sit this much above its lowest grid neighbour before it costs 1 (relative)
+MINIMUM_SLACK = 0.05
+#: a jump between neighbouring cells of that grid up to this (relative to the lower) is free; twice it costs 1
+CLIFF_FREE = 0.25
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One identification set-up: its unknowns, its start, and whether Figure 3's shape is in the objective."""
+
+    number: int
+    unknowns: tuple[Unknown, ...]
+    start: Mapping[tuple[str, str], float]
+    figure3_axes: list[GridAxis]
+    shape_terms: bool
+
+
+STAGES = {1: Stage(1, UNKNOWNS, PRIOR, FIGURE3_AXES, False),
+          2: Stage(2, UNKNOWNS_STAGE2, STAGE2_START, FIGURE3_SHAPE_AXES, True)}
+
+
+def shape_terms(sweep: SweepResult) -> dict:
+    """Stage 2's two terms on the Figure 3 grid: (a) each of Figure 3's minima is a local minimum,
+    ((CoT / lowest 4-neighbour - 1) / MINIMUM_SLACK)^2 when above it, mean over the three; (b) no cliffs:
+    mean over neighbouring cell pairs of ((|a - b| / min(a, b) - CLIFF_FREE) / CLIFF_FREE)^2 when above
+    CLIFF_FREE. Cells where the robot fell are left out (the condition terms count falls)."""
+    rs, ps = sweep.axes[0].values, sweep.axes[1].values
+    cost = {}
+    for q in sweep.points:
+        if q["mean_cost"] is not None and not q["invalid_blocks"]:
+            cost[(rs.index(q["point"][R]), ps.index(q["point"][P]))] = q["mean_cost"]
+    minima = []
+    for r, p, _ in FIGURE3_MINIMA:
+        i, j = rs.index(r), ps.index(p)
+        neighbours = [cost[n] for n in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)) if n in cost]
+        if (i, j) not in cost or not neighbours:
+            minima.append({R: r, P: p, "excess": None, "term": 25.0})
+            continue
+        excess = cost[(i, j)] / min(neighbours) - 1
+        minima.append({R: r, P: p, "excess": excess, "term": (max(excess, 0.0) / MINIMUM_SLACK) ** 2})
+    jumps = [abs(cost[a] - cost[b]) / min(cost[a], cost[b])
+             for a in cost for b in ((a[0] + 1, a[1]), (a[0], a[1] + 1)) if b in cost]
+    cliff = float(np.mean([(max(j - CLIFF_FREE, 0.0) / CLIFF_FREE) ** 2 for j in jumps])) if jumps else 25.0
+    return {"minima": minima, "minimum_term": float(np.mean([m["term"] for m in minima])),
+            "largest_jump": max(jumps) if jumps else None, "cliff_term": cliff}
+
 
 
 def _base_config(seed: int) -> RunConfig:
@@ -179,9 +276,10 @@ def _point(sweep: SweepResult, r: float, p: float) -> dict | None:
 
 
 def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, duration_s: float = 2.0,
-            rows: Sequence[Table2Row] = TABLE2) -> dict:
+            rows: Sequence[Table2Row] = TABLE2, stage: Stage | None = None) -> dict:
     """The candidate's sweeps (through ``ctx``: stored, resumable) and its residuals and objective."""
-    settings = candidate_settings(theta)
+    stage = stage or STAGES[1]
+    settings = candidate_settings(theta, stage.unknowns)
     name = _candidate_name(theta)
     conditions, terms = [], []
     flat105 = None
@@ -201,10 +299,12 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
         terms.append(sum(entry["terms"]))
         if (row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m) == (0, 105, 100):
             flat105 = row
-    figure3 = []
+    figure3, shape = [], None
     if flat105 is not None:
-        sweep = run_sweep(ctx, _config(flat105, settings, seed), FIGURE3_AXES, duration_s=duration_s,
+        sweep = run_sweep(ctx, _config(flat105, settings, seed), stage.figure3_axes, duration_s=duration_s,
                           name=f"{name}-figure3", label="figure3")
+        if stage.shape_terms:
+            shape = shape_terms(sweep)
         for r, p, cot in FIGURE3_MINIMA:
             q = _point(sweep, r, p)
             cost = q["mean_cost"] if q and q["mean_cost"] is not None else None
@@ -221,17 +321,11 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
         objective += float(np.mean([f["term"] for f in figure3]))
     if speeds:
         objective += float(np.mean([s["term"] for s in speeds]))
-    return {"name": name, "theta": [float(u) for u in theta], "settings": settings, "objective": objective,
-            "conditions": conditions, "figure3": figure3, "speeds": speeds}
-
-
-#: The values chosen before the identification (uped.toml and UPedSettings at commit 8b0c9b2, each line of
-#: uped.toml says why): the optimiser's fixed start, so that the documented command asks for the same
-#: candidates (and resumes the same stored experiment) whatever values ship now.
-PRIOR = {("piston", "area_m2"): 1.5e-4, ("piston", "chamber_length_m"): 0.10,
-         ("piston", "linear_spring_n_per_m"): 800.0, ("motor", "resistance_ohm"): 0.611,
-         ("controller", "kp_a_per_rad"): 40.0, ("knee", "stiffness_nm_per_rad"): 40.0,
-         ("settings", "recharge_lead_s"): 0.030, ("retraction", "supply_pressure_pa"): 5.0e5}
+    if shape is not None:
+        objective += shape["minimum_term"] + shape["cliff_term"]
+    return {"name": name, "stage": stage.number, "theta": [float(u) for u in theta], "settings": settings,
+            "objective": objective, "conditions": conditions, "figure3": figure3, "speeds": speeds,
+            "shape": shape}
 
 
 def _theta(values: Mapping[tuple[str, str], float], unknowns: Sequence[Unknown]) -> list[float]:
@@ -256,30 +350,35 @@ def current_theta(unknowns: Sequence[Unknown] = UNKNOWNS) -> list[float]:
 
 
 def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: float = 0.2, seed: int = 1,
-             duration_s: float = 2.0, log=print) -> dict:
-    """CMA-ES over ``UNKNOWNS`` from ``PRIOR``; returns the best candidate measured."""
+             duration_s: float = 2.0, stage: int = 1, log=print) -> dict:
+    """CMA-ES over the stage's unknowns from its start (stage 1: ``UNKNOWNS`` from ``PRIOR``); returns the
+    best candidate measured."""
     try:
         import cma
     except ImportError as exc:
         raise SystemExit(f"the identification needs the cma package ({exc}): pip install 'adaptix[identify]'") from None
 
-    x0 = prior_theta()
-    identity = {"unknowns": [u.__dict__ for u in UNKNOWNS], "structure": STRUCTURE, "x0": x0, "sigma": sigma,
+    setup = STAGES[stage]
+    x0 = _theta(setup.start, setup.unknowns)
+    identity = {"unknowns": [u.__dict__ for u in setup.unknowns], "structure": STRUCTURE, "x0": x0, "sigma": sigma,
                 "popsize": popsize, "duration_s": duration_s}
+    if stage > 1:  # stage 1's identity is the one its stored experiment was made with
+        identity.update(stage=stage, figure3_axes=[list(a.values) for a in setup.figure3_axes],
+                        minimum_slack=MINIMUM_SLACK, cliff_free=CLIFF_FREE)
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes
     tag = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:8]
     exp_id, resumed = ctx.store.open_experiment("identify", f"uped-{tag}", identity, seed, resume=True)
-    log(f"identify experiment {exp_id} ({'resumed' if resumed else 'new'}), {len(UNKNOWNS)} unknowns, "
+    log(f"identify stage {stage}: experiment {exp_id} ({'resumed' if resumed else 'new'}), {len(setup.unknowns)} unknowns, "
         f"popsize {popsize}, {generations} generation(s)")
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed, "bounds": [0.0, 1.0],
                                              "verbose": -9})
     history = []
-    best = measure(ctx, x0, seed=seed, duration_s=duration_s)
+    best = measure(ctx, x0, seed=seed, duration_s=duration_s, stage=setup)
     history.append({"generation": 0, "name": best["name"], "theta": best["theta"], "objective": best["objective"]})
     log(f"start: J = {best['objective']:.3f}")
     for generation in range(1, generations + 1):
         asked = es.ask()
-        results = [measure(ctx, theta, seed=seed, duration_s=duration_s) for theta in asked]
+        results = [measure(ctx, theta, seed=seed, duration_s=duration_s, stage=setup) for theta in asked]
         es.tell(asked, [r["objective"] for r in results])
         for r in results:
             history.append({"generation": generation, "name": r["name"], "theta": r["theta"],
@@ -328,7 +427,7 @@ def report(best: dict) -> str:
     """Markdown: the identified values with their ranges, and the residual per condition."""
     lines = [f"Objective J = {best['objective']:.3f} (candidate {best['name']})", "", *targets(best), "",
              "| constant | where | identified | range |", "| --- | --- | --- | --- |"]
-    for unknown, u in zip(UNKNOWNS, best["theta"]):
+    for unknown, u in zip(STAGES[best.get("stage", 1)].unknowns, best["theta"], strict=True):
         lines.append(f"| {unknown.name} | `{unknown.section}.{unknown.key}` | {unknown.value(u):.4g} | "
                      f"{unknown.lower:g}-{unknown.upper:g} |")
     lines += ["", "| condition | paper CoT / r / P_td | model grid minimum CoT / r / P_td | CoT error | terms |",
@@ -343,6 +442,13 @@ def report(best: dict) -> str:
     for f in best["figure3"]:
         lines.append(f"| ({f[R]:g}, {f[P]:g}) | {f['paper']:.4f} | "
                      + ("fell" if f["model"] is None else f"{f['model']:.4f}") + " |")
+    if best.get("shape"):
+        shape = best["shape"]
+        lines += ["", f"Figure 3's shape (stage 2's 5 x 6 grid): largest relative jump between neighbouring cells "
+                  f"{shape['largest_jump']:.2f} (free up to {CLIFF_FREE:g}; term {shape['cliff_term']:.2f}); "
+                  f"each minimum against its lowest neighbour (term {shape['minimum_term']:.2f}):", ""]
+        lines += [f"- ({m[R]:g}, {m[P]:g}): " + ("fell" if m["excess"] is None else f"{100 * m['excess']:+.1f}%")
+                  for m in shape["minima"]]
     lines += ["", "| omega (deg/s) | paper V (m/s) | model V at the paper's optimum |", "| --- | --- | --- |"]
     for s in best["speeds"]:
         lines.append(f"| {s['omega_deg_s']:g} | {s['paper']:.2f} | "
@@ -370,6 +476,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--popsize", type=int, default=6)
     parser.add_argument("--sigma", type=float, default=0.2, help="CMA step size in scaled coordinates")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--stage", type=int, choices=sorted(STAGES), default=max(STAGES),
+                        help="1: the eight constants from the values chosen before (done, shipped); 2: eleven, from "
+                        "stage 1's best, with Figure 3's shape in the objective (docs/uped.md)")
     parser.add_argument("--duration", type=float, default=2.0, help="counted simulated seconds per grid point")
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")
     parser.add_argument("--out", type=Path, default=None, help="also write the report (Markdown) and best (JSON) here")
@@ -378,18 +487,19 @@ def main(argv: list[str] | None = None) -> None:
     if args.report:
         best = None
         for e in store.list_experiments():
-            stats = e["statistics"] if e["kind"] == "identify" else None
+            of_stage = e["kind"] == "identify" and e["config"].get("stage", 1) == args.stage
+            stats = e["statistics"] if of_stage else None
             if stats and stats.get("best") and (best is None or stats["best"]["objective"] < best["objective"]):
                 best = stats["best"]
         if best is None:
-            raise SystemExit("no identification in this store yet")
+            raise SystemExit(f"no stage-{args.stage} identification in this store yet")
     else:
         workers = None if args.executor == "dask" and args.scheduler else args.workers
         executor = make_executor(args.executor, None if args.executor == "serial" else workers, args.scheduler)
         try:
             ctx = ExperimentContext(store, executor, resume=True)
             best = identify(ctx, generations=args.generations, popsize=args.popsize, sigma=args.sigma,
-                            seed=args.seed, duration_s=args.duration)
+                            seed=args.seed, duration_s=args.duration, stage=args.stage)
         finally:
             executor.shutdown()
     text = report(best)

@@ -109,3 +109,47 @@ def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prio
     assert prior != pytest.approx(current_theta())
     assert [u.value(x) for u, x in zip(UNKNOWNS, prior)] == pytest.approx(
         [identify.PRIOR[(u.section, u.key)] for u in UNKNOWNS])
+
+
+def _shape_sweep(cost):
+    axes = identify.FIGURE3_SHAPE_AXES
+    return SweepResult(list(axes), [{"point": p, "mean_cost": cost(p["stride_angle"], p["touchdown_pressure"]),
+                                     "invalid_blocks": 0, "mean_velocity_m_s": 0.4} for p in grid_points(axes)])
+
+
+def test_stage2_shape_terms_reward_minima_where_figure3_has_them_and_punish_cliffs():
+    minima = {(r, p): c for r, p, c in FIGURE3_MINIMA}
+    # Figure 3-like: three cones, 10% up per 1.75 deg or 1e5 Pa from each minimum -> both terms vanish
+    def cones(r, p):
+        return min(c * (1 + 0.1 * (abs(r - rm) / 1.75 + abs(p - pm))) for rm, pm, c in FIGURE3_MINIMA)
+
+    assert all(cones(r, p) == c for (r, p), c in minima.items())
+    smooth = identify.shape_terms(_shape_sweep(cones))
+    assert smooth["minimum_term"] == 0.0 and smooth["cliff_term"] == 0.0
+    # a plateau from 4.5e5 Pa on (our cliff), the minima no lower than their neighbours
+    cliff = identify.shape_terms(_shape_sweep(lambda r, p: 0.2 if p < 4.0 else 0.34))
+    assert cliff["largest_jump"] == pytest.approx(0.7)
+    # each pair across the step jumps 0.7: ((0.7 - 0.25) / 0.25)^2 = 3.24, 5 such pairs among 49
+    assert cliff["cliff_term"] == pytest.approx(5 * 3.24 / 49)
+    assert [m["excess"] for m in cliff["minima"]] == pytest.approx([0.0, 0.0, 0.0])
+    # a minimum 10% above its lowest neighbour costs (0.10 / 0.05)^2 / 3 in the mean over the three
+    dent = identify.shape_terms(_shape_sweep(lambda r, p: 0.33 if (r, p) == (15.0, 2.5) else 0.3))
+    assert dent["minimum_term"] == pytest.approx((0.1 / 0.05) ** 2 / 3)
+
+
+def test_stage2_candidates_carry_the_derived_annulus_and_the_trunk_mass(monkeypatch):
+    stage = identify.STAGES[2]
+    theta = identify._theta(stage.start, stage.unknowns)
+    settings = candidate_settings(theta, stage.unknowns)
+    area = settings["description_overrides"]["piston"]["area_m2"]
+    assert area == pytest.approx(0.000244083)
+    assert settings["description_overrides"]["retraction"]["rod_side_area_m2"] == pytest.approx(area - 7.9e-5)
+    assert settings["mass_scale"] == {"trunk": pytest.approx(1.0)}
+    assert settings["recharge_lead_pressure_pas"] == pytest.approx(1200.0)
+    fake, calls = _fake_sweep(paper_like=True)
+    monkeypatch.setattr(identify, "run_sweep", fake)
+    m = identify.measure(None, theta, stage=stage)
+    assert m["stage"] == 2 and m["shape"] is not None
+    assert [c[0].endswith("figure3") for c in calls].count(True) == 1
+    assert m["objective"] > identify.measure(None, current_theta())["objective"]  # the shape terms add
+    assert "Figure 3's shape" in identify.report(m) and "trunk mass factor" in identify.report(m)
