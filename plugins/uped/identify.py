@@ -59,6 +59,7 @@ import argparse
 import hashlib
 import json
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -494,14 +495,23 @@ def main(argv: list[str] | None = None) -> None:
         if best is None:
             raise SystemExit(f"no stage-{args.stage} identification in this store yet")
     else:
+        from adaptix.cli.common import exit_code_of_signal
+        from adaptix.run import signals_deferred, terminate_like_ctrl_c
+
         workers = None if args.executor == "dask" and args.scheduler else args.workers
         executor = make_executor(args.executor, None if args.executor == "serial" else workers, args.scheduler)
         try:
-            ctx = ExperimentContext(store, executor, resume=True)
-            best = identify(ctx, generations=args.generations, popsize=args.popsize, sigma=args.sigma,
-                            seed=args.seed, duration_s=args.duration, stage=args.stage)
+            with terminate_like_ctrl_c():  # SIGTERM/SIGHUP end it like Ctrl-C: the store keeps what finished
+                ctx = ExperimentContext(store, executor, resume=True)
+                best = identify(ctx, generations=args.generations, popsize=args.popsize, sigma=args.sigma,
+                                seed=args.seed, duration_s=args.duration, stage=args.stage)
+        except KeyboardInterrupt as exc:
+            print(f"identification interrupted; every finished grid point is in {args.store}: run the same "
+                  "command again to resume", file=sys.stderr)
+            raise SystemExit(exit_code_of_signal(exc)) from None
         finally:
-            executor.shutdown()
+            with signals_deferred():  # a second signal cannot cut the executor's shutdown short
+                executor.shutdown(wait=True, cancel_futures=True)
     text = report(best)
     print(text)
     if args.out is not None:
