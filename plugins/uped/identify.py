@@ -72,9 +72,12 @@ from adaptix.experiments.reproduce import condition_config
 from adaptix.experiments.runner import ExperimentContext, run_sweep
 from adaptix.experiments.sweep import GridAxis, SweepResult
 
+from .settings import LEGS
 from .plugin import UPedPaperConditions
 
 R, P = "stride_angle", "touchdown_pressure"
+#: every link of the four legs (uped.urdf), for the stage-3 leg mass factor
+LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
 
 #: Figure 3: (r deg, P_td 1e5 Pa, CoT) of the three local minima at 105 deg/s, flat, 100 kN/m.
 FIGURE3_MINIMA = ((15.0, 2.5, 0.2513), (20.75, 2.5, 0.2593), (16.5, 6.25, 0.3269))
@@ -151,6 +154,8 @@ def candidate_settings(theta: Sequence[float], unknowns: Sequence[Unknown] = UNK
             settings[unknown.key] = value
         elif unknown.section == "mass_scale":
             settings.setdefault("mass_scale", {})[unknown.key] = value
+        elif unknown.section == "mass_scale_legs":  # one factor for every link of the four legs
+            settings.setdefault("mass_scale", {}).update({link: value for link in LEG_LINKS})
         elif unknown.section == "derived":
             rod_area_m2 = value  # the annulus follows the bore: set below, once the bore is known
         else:
@@ -211,17 +216,37 @@ class Stage:
     start: Mapping[tuple[str, str], float]
     figure3_axes: list[GridAxis]
     shape_terms: bool
+    cliff: str = "mean"  # the cliff term over the grid's neighbour pairs: "mean" (stage 2) or "largest"
 
+
+#: Stage 3 (docs/uped.md, "Stage 3"): one more unknown, the legs' mass, and the largest cliff in the objective.
+UNKNOWNS_STAGE3 = UNKNOWNS_STAGE2 + (
+    Unknown("leg mass factor", "mass_scale_legs", "legs", 0.7, 1.6, False,
+            "the legs' 1.15 kg each (chosen: 0.25 proximal bar, 0.45 cylinder, 0.45 rod and foot) -30 to +60%: "
+            "the swing legs' inertia sets what each hip reversal costs, so where the stride angle's optimum lies"),
+)
+
+#: Stage 3's start: stage 2's best after its 12 generations (docs/identify/stage2), legs as chosen.
+STAGE2_BEST = {("piston", "area_m2"): 0.00030094, ("piston", "chamber_length_m"): 0.106543,
+               ("piston", "linear_spring_n_per_m"): 243.058, ("motor", "resistance_ohm"): 0.301496,
+               ("controller", "kp_a_per_rad"): 21.0491, ("knee", "stiffness_nm_per_rad"): 27.5953,
+               ("settings", "recharge_lead_s"): 0.0115953, ("retraction", "supply_pressure_pa"): 575151.0,
+               ("settings", "recharge_lead_pressure_pas"): 532.108, ("derived", "rod_area_m2"): 4.95476e-05,
+               ("mass_scale", "trunk"): 0.819569}
+STAGE3_START = {**STAGE2_BEST, ("mass_scale_legs", "legs"): 1.0}
 
 STAGES = {1: Stage(1, UNKNOWNS, PRIOR, FIGURE3_AXES, False),
-          2: Stage(2, UNKNOWNS_STAGE2, STAGE2_START, FIGURE3_SHAPE_AXES, True)}
+          2: Stage(2, UNKNOWNS_STAGE2, STAGE2_START, FIGURE3_SHAPE_AXES, True),
+          3: Stage(3, UNKNOWNS_STAGE3, STAGE3_START, FIGURE3_SHAPE_AXES, True, cliff="largest")}
 
 
-def shape_terms(sweep: SweepResult) -> dict:
+def shape_terms(sweep: SweepResult, cliff: str = "mean") -> dict:
     """Stage 2's two terms on the Figure 3 grid: (a) each of Figure 3's minima is a local minimum,
     ((CoT / lowest 4-neighbour - 1) / MINIMUM_SLACK)^2 when above it, mean over the three; (b) no cliffs:
     mean over neighbouring cell pairs of ((|a - b| / min(a, b) - CLIFF_FREE) / CLIFF_FREE)^2 when above
-    CLIFF_FREE. Cells where the robot fell are left out (the condition terms count falls)."""
+    CLIFF_FREE, or (``cliff="largest"``, stage 3) that of the largest jump alone: the mean over 49 pairs
+    dilutes one cliff to almost nothing (0.03 for the adopted model's 0.215 -> 0.327 step). Cells where
+    the robot fell are left out (the condition terms count falls)."""
     rs, ps = sweep.axes[0].values, sweep.axes[1].values
     cost = {}
     for q in sweep.points:
@@ -238,9 +263,13 @@ def shape_terms(sweep: SweepResult) -> dict:
         minima.append({R: r, P: p, "excess": excess, "term": (max(excess, 0.0) / MINIMUM_SLACK) ** 2})
     jumps = [abs(cost[a] - cost[b]) / min(cost[a], cost[b])
              for a in cost for b in ((a[0] + 1, a[1]), (a[0], a[1] + 1)) if b in cost]
-    cliff = float(np.mean([(max(j - CLIFF_FREE, 0.0) / CLIFF_FREE) ** 2 for j in jumps])) if jumps else 25.0
+    penalties = [(max(j - CLIFF_FREE, 0.0) / CLIFF_FREE) ** 2 for j in jumps]
+    if not penalties:
+        cliff_term = 25.0
+    else:
+        cliff_term = float(max(penalties) if cliff == "largest" else np.mean(penalties))
     return {"minima": minima, "minimum_term": float(np.mean([m["term"] for m in minima])),
-            "largest_jump": max(jumps) if jumps else None, "cliff_term": cliff}
+            "largest_jump": max(jumps) if jumps else None, "cliff_term": cliff_term}
 
 
 
@@ -305,7 +334,7 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
         sweep = run_sweep(ctx, _config(flat105, settings, seed), stage.figure3_axes, duration_s=duration_s,
                           name=f"{name}-figure3", label="figure3")
         if stage.shape_terms:
-            shape = shape_terms(sweep)
+            shape = shape_terms(sweep, stage.cliff)
         for r, p, cot in FIGURE3_MINIMA:
             q = _point(sweep, r, p)
             cost = q["mean_cost"] if q and q["mean_cost"] is not None else None
@@ -366,6 +395,8 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
     if stage > 1:  # stage 1's identity is the one its stored experiment was made with
         identity.update(stage=stage, figure3_axes=[list(a.values) for a in setup.figure3_axes],
                         minimum_slack=MINIMUM_SLACK, cliff_free=CLIFF_FREE)
+    if stage > 2:
+        identity.update(cliff=setup.cliff)
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes
     tag = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:8]
     exp_id, resumed = ctx.store.open_experiment("identify", f"uped-{tag}", identity, seed, resume=True)
@@ -479,7 +510,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--stage", type=int, choices=sorted(STAGES), default=max(STAGES),
                         help="1: the eight constants from the values chosen before (done, shipped); 2: eleven, from "
-                        "stage 1's best, with Figure 3's shape in the objective (docs/uped.md)")
+                        "stage 1's best, with Figure 3's shape in the objective; 3: twelve (the legs' mass), from "
+                        "stage 2's best, with the largest cliff in the objective (docs/uped.md)")
     parser.add_argument("--duration", type=float, default=2.0, help="counted simulated seconds per grid point")
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")
     parser.add_argument("--out", type=Path, default=None, help="also write the report (Markdown) and best (JSON) here")

@@ -153,3 +153,17 @@ def test_stage2_candidates_carry_the_derived_annulus_and_the_trunk_mass(monkeypa
     assert [c[0].endswith("figure3") for c in calls].count(True) == 1
     assert m["objective"] > identify.measure(None, current_theta())["objective"]  # the shape terms add
     assert "Figure 3's shape" in identify.report(m) and "trunk mass factor" in identify.report(m)
+
+
+def test_stage3_scales_every_leg_link_and_counts_the_largest_cliff():
+    stage = identify.STAGES[3]
+    settings = candidate_settings(identify._theta(stage.start, stage.unknowns), stage.unknowns)
+    legs = {k: v for k, v in settings["mass_scale"].items() if k != "trunk"}
+    assert len(legs) == 12 and list(legs.values()) == pytest.approx([1.0] * 12)
+    from adaptix_uped.plant import UPedPlant
+
+    UPedPlant(settings)  # every scaled link exists in uped.urdf (the model refuses unknown links)
+    # one 0.7 step among 49 pairs: the mean dilutes it, the largest does not
+    step = _shape_sweep(lambda r, p: 0.2 if p < 4.0 else 0.34)
+    assert identify.shape_terms(step, "largest")["cliff_term"] == pytest.approx(((0.7 - 0.25) / 0.25) ** 2)
+    assert identify.shape_terms(step)["cliff_term"] < 0.4
