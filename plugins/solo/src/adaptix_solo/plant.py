@@ -152,8 +152,12 @@ class Solo12Plant(Plant):
                 description="knee (KFE) PD stiffness: the knee's virtual stiffness at touchdown and in stance "
                 "(the paper's leg stiffness, Sec. 3.1, as a joint gain); 12 A limits the torque to 2.7 N m",
             ),
+            # lower bound 5 deg: the knee must stay flexed the way it stands (0 deg, the straight leg, is the
+            # singular pose through which it would fold the other way; the URDF's +-10 rad is no limit). It was
+            # 50 deg, not a limit of the robot, and the knee sweep's minimum sat on it; with 5 the minimum,
+            # near 20 deg, is interior and the sweep's 5 deg column has a fall and a higher CoT (docs/knee.md).
             ParameterSpec(
-                name="knee_rest_angle", initial=90.0, lower=50.0, upper=120.0, unit="deg",
+                name="knee_rest_angle", initial=90.0, lower=5.0, upper=120.0, unit="deg",
                 si_per_unit=math.pi / 180.0, step=1.5, saturation=25.0,
                 description="nominal knee flexion in stance (0 = straight leg; the robot stands at ~92 deg)",
             ),
