@@ -1,5 +1,5 @@
-"""UPed physics in closed form: Eq. 1 and 2 (piston), Eq. 12 (uneven ground), the foot contact law,
-the leg kinematics.
+"""UPed physics in closed form: Eq. 1 and 2 (piston), the foot contact law, the leg kinematics
+(the Eq. 12 uneven ground is the core's, adaptix.ground).
 
 The scalar functions marked "step kernel" are the force laws and the kinematics that
 kernel.step calls once per leg and physics step: compiled with numba (compiled.njit),
@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from adaptix.ground import AR1Sequence, GroundProfile  # noqa: F401  (moved to the core; kept importable from here)
 
 from .compiled import njit
 
@@ -72,157 +74,6 @@ def piston_stiffness_n_per_m(
     """Eq. 2: K = dF/dx = P_td A L0 / (L0 - x)^2 + K_lin  (N/m)."""
     x = compression_m
     return touchdown_pressure_pa * area_m2 * chamber_length_m / (chamber_length_m - x) ** 2 + linear_spring_n_per_m
-
-
-class AR1Sequence:
-    """Eq. 12, in its correct form: x(n+1) = alpha x(n) + sqrt(1 - alpha^2) zeta(n).
-
-    zeta(n) and x(1) are i.i.d. N(0, sigma^2), so the sequence is stationary
-    with variance sigma^2 and lag-1 autocorrelation alpha (paper Sec. 4.1.1).
-    """
-
-    def __init__(self, alpha: float, sigma: float, rng: np.random.Generator):
-        if not 0.0 <= alpha <= 1.0:
-            raise ValueError(f"alpha must lie in [0, 1], got {alpha}")
-        if sigma < 0:
-            raise ValueError(f"sigma must be non-negative, got {sigma}")
-        self.alpha = float(alpha)
-        self.sigma = float(sigma)
-        self._rng = rng
-        self._last: float | None = None
-
-    def take(self, n: int) -> np.ndarray:
-        """The next ``n`` values of the sequence (continues where the last call stopped)."""
-        zeta = self._rng.normal(0.0, self.sigma, size=n) if self.sigma > 0 else np.zeros(n)
-        out = np.empty(n)
-        gain = math.sqrt(1.0 - self.alpha**2)
-        x = self._last
-        for i in range(n):
-            # x(1) is drawn like zeta: N(0, sigma^2)
-            x = zeta[i] if x is None else self.alpha * x + gain * zeta[i]
-            out[i] = x
-        self._last = x
-        return out
-
-
-class GroundProfile:
-    """Uneven ground along the path (paper Sec. 4.1.1), in cells of ``cell_length_m``.
-
-    In cell n the ground has stiffness K_gnd + x_K(n), damping c + x_c(n) and slope
-    slope + x_s(n), each perturbation an AR(1) sequence of Eq. 12. The height is the
-    integral of the slope, continuous across cells. Cells are generated on demand as the
-    robot walks on, from the same seeded generators, so the ground is fixed by the seed.
-    """
-
-    def __init__(
-        self,
-        stiffness_n_per_m: float,
-        damping_ns_per_m: float,
-        slope_rad: float,
-        *,
-        uneven: bool,
-        alpha: float,
-        stiffness_std: float,
-        damping_std: float,
-        slope_std_rad: float,
-        cell_length_m: float,
-        rng: np.random.Generator,
-        start_x_m: float = -2.0,
-        chunk_cells: int = 2000,
-    ):
-        self.cell_length_m = float(cell_length_m)
-        self.start_x_m = float(start_x_m)
-        self.nominal = (float(stiffness_n_per_m), float(damping_ns_per_m), float(slope_rad))
-        self.uneven = uneven
-        seeds = rng.spawn(3)
-        self._sequences = [
-            AR1Sequence(alpha, stiffness_std if uneven else 0.0, seeds[0]),
-            AR1Sequence(alpha, damping_std if uneven else 0.0, seeds[1]),
-            AR1Sequence(alpha, slope_std_rad if uneven else 0.0, seeds[2]),
-        ]
-        self._chunk = chunk_cells
-        self.stiffness = np.zeros(0)
-        self.damping = np.zeros(0)
-        self.tan_slope = np.zeros(0)
-        self.cos_slope = np.zeros(0)
-        self.sin_slope = np.zeros(0)
-        self.height_at_cell_start = np.zeros(0)
-        self.cell_start_x = np.zeros(0)
-        self.extend()
-
-    @property
-    def end_x_m(self) -> float:
-        return self.start_x_m + self.stiffness.size * self.cell_length_m
-
-    def extend(self) -> None:
-        """Append one chunk of cells."""
-        n = self._chunk
-        k0, c0, s0 = self.nominal
-        # physical floor: a perturbation never makes the ground pull or lose all stiffness
-        k = np.maximum(k0 + self._sequences[0].take(n), 0.05 * k0)
-        c = np.maximum(c0 + self._sequences[1].take(n), 0.0)
-        s = s0 + self._sequences[2].take(n)
-        tan_s = np.tan(s)
-        z_prev = self.height_at_cell_start[-1] + self.tan_slope[-1] * self.cell_length_m if self.stiffness.size else 0.0
-        z = z_prev + np.concatenate(([0.0], np.cumsum(tan_s[:-1]) * self.cell_length_m))
-        x = self.end_x_m + np.arange(n) * self.cell_length_m
-        self.stiffness = np.concatenate((self.stiffness, k))
-        self.damping = np.concatenate((self.damping, c))
-        self.tan_slope = np.concatenate((self.tan_slope, tan_s))
-        self.cos_slope = np.concatenate((self.cos_slope, np.cos(s)))
-        self.sin_slope = np.concatenate((self.sin_slope, np.sin(s)))
-        self.height_at_cell_start = np.concatenate((self.height_at_cell_start, z))
-        self.cell_start_x = np.concatenate((self.cell_start_x, x))
-
-    def change_ahead(
-        self,
-        from_x_m: float,
-        stiffness_n_per_m: float,
-        damping_ns_per_m: float,
-        slope_rad: float,
-        stiffness_std: float,
-        damping_std: float,
-        slope_std_rad: float,
-    ) -> None:
-        """New nominal values and spreads for the ground beyond ``from_x_m``.
-
-        Cells up to ``from_x_m`` stay as they are (the robot stands on them); the path
-        after them is regenerated with the new figures, the AR(1) sequences and the
-        height continuing from where they are, so the ground stays continuous.
-        """
-        keep = int(np.clip((from_x_m - self.start_x_m) / self.cell_length_m, 1, self.stiffness.size))
-        for name in ("stiffness", "damping", "tan_slope", "cos_slope", "sin_slope", "height_at_cell_start", "cell_start_x"):
-            setattr(self, name, getattr(self, name)[:keep])
-        self.nominal = (float(stiffness_n_per_m), float(damping_ns_per_m), float(slope_rad))
-        for seq, std in zip(self._sequences, (stiffness_std, damping_std, slope_std_rad)):
-            seq.sigma = float(std) if self.uneven else 0.0
-        self.extend()
-
-    def as_lists(self) -> tuple[list[float], ...]:
-        """The cell arrays as Python lists for the scalar step loop:
-        (height at cell start, tan slope, cell start x, cos slope, sin slope, stiffness, damping)."""
-        return (
-            self.height_at_cell_start.tolist(),
-            self.tan_slope.tolist(),
-            self.cell_start_x.tolist(),
-            self.cos_slope.tolist(),
-            self.sin_slope.tolist(),
-            self.stiffness.tolist(),
-            self.damping.tolist(),
-        )
-
-    def cell_index(self, x_m):
-        """Index of the cell under each x (extends the ground if needed)."""
-        x = np.asarray(x_m, dtype=float)
-        while np.max(x) >= self.end_x_m - self.cell_length_m:
-            self.extend()
-        idx = ((x - self.start_x_m) / self.cell_length_m).astype(np.intp)
-        return np.clip(idx, 0, self.stiffness.size - 1)
-
-    def height_m(self, x_m):
-        """Ground height z(x) (m)."""
-        i = self.cell_index(x_m)
-        return self.height_at_cell_start[i] + self.tan_slope[i] * (np.asarray(x_m) - self.cell_start_x[i])
 
 
 @njit

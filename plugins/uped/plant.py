@@ -30,9 +30,9 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import dartpy as dart
 import numpy as np
 
+from adaptix.dart_world import physics_substeps, skeleton_world
 from adaptix.parameters import ParameterSpace, ParameterSpec
 from adaptix.plant import Gait, Plant
 from adaptix.records import BlockRecord, MotorConstants
@@ -42,7 +42,6 @@ from .blocks import block_extras
 from .compiled import NUMBA_MISSING
 from .description import UPedDescription, load_description, urdf_path
 from .model import LEG_NAMES, UPedModel
-from .physics import GroundProfile
 from .settings import LEGS, UPedSettings, robot_parameters
 from .valves import VALVE_CLOSED, recharge_lead_time_s, valve_schedule
 
@@ -74,23 +73,6 @@ class UPedPlant(Plant):
     def parameters(self) -> list[ParameterSpec]:
         return robot_parameters(self.description)
 
-    _GROUND_SETTINGS = frozenset({
-        "ground_stiffness_n_per_m", "ground_damping_ns_per_m", "slope_deg",
-        "stiffness_std_fraction", "damping_std_fraction", "slope_std_deg",
-    })
-
-    def _ground_figures(self) -> dict[str, float]:
-        """The nominal ground and its spreads from the settings, SI (GroundProfile's keywords)."""
-        si = self.settings.to_si()
-        return dict(
-            stiffness_n_per_m=si["ground_stiffness_n_per_m"],
-            damping_ns_per_m=si["ground_damping_ns_per_m"],
-            slope_rad=si["slope_rad"],
-            stiffness_std=si["stiffness_std_fraction"] * si["ground_stiffness_n_per_m"],
-            damping_std=si["damping_std_fraction"] * si["ground_damping_ns_per_m"],
-            slope_std_rad=si["slope_std_rad"],
-        )
-
     def update_settings(self, **changes: object) -> None:
         """Change operating conditions between blocks, effective at once: dt, and the
         ground ahead of the robot (from 0.5 m in front of the trunk on; the ground under
@@ -100,8 +82,8 @@ class UPedPlant(Plant):
         super().update_settings(**changes)
         self.world.setTimeStep(self.settings.dt_s)
         self._check_dt()
-        if self._GROUND_SETTINGS & set(changes):
-            self.ground.change_ahead(float(self.skeleton.getPosition(0)) + 0.5, **self._ground_figures())
+        if self.settings.AHEAD_KEYS & set(changes):
+            self.ground.change_ahead(float(self.skeleton.getPosition(0)) + 0.5, **self.settings.ground_figures())
 
     def reset(self, seed: int) -> None:
         """Initial standing pose, a new ground and a new noise stream, all from ``seed``."""
@@ -109,8 +91,7 @@ class UPedPlant(Plant):
         self._check_dt()
         root = np.random.default_rng(seed)
         ground_rng, self._noise_rng = root.spawn(2)
-        self.ground = GroundProfile(**self._ground_figures(), uneven=s.uneven, alpha=s.ar_alpha,
-                                    cell_length_m=s.ground_cell_length_m, rng=ground_rng)
+        self.ground = s.ground_profile(ground_rng)
         sk = self.skeleton
         q = np.zeros(self.model.n_dofs)
         g = self.model.geometry
@@ -213,19 +194,10 @@ class UPedPlant(Plant):
         return self.model.skeleton
 
     def _check_dt(self) -> None:
-        ratio = self.controller_period_s / self.settings.dt_s
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ValueError(
-                f"dt_s = {self.settings.dt_s} s must divide the controller period {self.controller_period_s} s"
-            )
-        self._substeps = int(round(ratio))
+        self._substeps = physics_substeps(self.controller_period_s, self.settings.dt_s)
 
     def _build_world(self) -> None:
-        self.world = dart.simulation.World()
-        self.world.setGravity([0.0, 0.0, -9.81])
-        self.world.setTimeStep(self.settings.dt_s)
-        self.world.addSkeleton(self.skeleton)
-        self.skeleton.setSelfCollisionCheck(False)
+        self.world = skeleton_world(self.skeleton, self.settings.dt_s)
         self._forces = np.zeros(self.model.n_dofs)
         g = self.model.geometry
         self._g = (

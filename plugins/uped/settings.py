@@ -13,8 +13,9 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
+from adaptix.ground import GroundSettings
 from adaptix.parameters import ParameterSpace, ParameterSpec
-from adaptix.plant import LegLayout, Settings
+from adaptix.plant import LegLayout
 
 from .description import UPedDescription
 
@@ -24,12 +25,11 @@ from .description import UPedDescription
 LEGS = LegLayout(("front_left", "front_right", "hind_left", "hind_right"), ("hip",), planar=True)
 
 
-class UPedSettings(Settings):
+class UPedSettings(GroundSettings):
     """Operating conditions and numerics of the simulated UPed.
 
-    Ground figures follow the paper's Sec. 4.1.1 (uneven ground: AR(1) with alpha 0.95,
-    10% standard deviation on stiffness and damping, 0.5 deg on slope; damping 100 N s/m;
-    100 kN/m tile or 20 kN/m mulch).
+    The ground settings are the core's (adaptix.ground.GroundSettings: the paper's Sec. 4.1.1
+    uneven ground, 100 kN/m tile or 20 kN/m mulch).
     """
 
     dt_s: float = Field(default=0.001, gt=0, description="physics time step (s); must divide the controller period")
@@ -39,20 +39,6 @@ class UPedSettings(Settings):
         "recharge_lead_pressure_s": ("recharge_lead_pressure_pas", 1e5),  # s per 1/(1e5 Pa) -> Pa s
     }
 
-    ground_stiffness_n_per_m: float = Field(default=100e3, gt=0, description="nominal K_gnd (N/m)")
-    ground_damping_ns_per_m: float = Field(default=100.0, ge=0, description="nominal ground damping (N s/m)")
-    slope_deg: float = Field(default=0.0, ge=-20, le=20, description="mean longitudinal slope, + uphill (deg)")
-    uneven: bool = Field(default=True, description="perturb stiffness, damping, slope along the path (Eq. 12)")
-    ar_alpha: float = Field(default=0.95, ge=0, le=1, description="alpha of Eq. 12")
-    stiffness_std_fraction: float = Field(default=0.10, ge=0, description="std of K_gnd / nominal")
-    damping_std_fraction: float = Field(default=0.10, ge=0, description="std of damping / nominal")
-    slope_std_deg: float = Field(default=0.5, ge=0, description="std of the slope (deg)")
-    # at least 1 mm (a foot's contact patch is larger): the ground is generated cell by cell as the
-    # robot walks, so a vanishing cell would make a block's memory grow without bound
-    ground_cell_length_m: float = Field(
-        default=0.1, ge=1e-3, le=100.0,
-        description="path length per AR(1) sample (m), 1 mm to 100 m: correlation length 0.1/(1-0.95) = 2 m",
-    )
     cost_noise_std: float = Field(default=0.005, ge=0, description="std of the CoT measurement noise (Sec. 4.1.1)")
     pitch_limit_deg: float = Field(default=35.0, gt=0, description="|pitch| beyond this is a fall")
     min_trunk_clearance_m: float = Field(

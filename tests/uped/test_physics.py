@@ -1,4 +1,4 @@
-"""Eq. 1 and 2 (piston), Eq. 12 (AR(1) ground perturbations), the ground profile and the contact law."""
+"""Eq. 1 and 2 (piston), the contact law and the step kernel's laws (the Eq. 12 ground: tests/core/test_ground.py)."""
 
 import math
 
@@ -62,57 +62,11 @@ def test_valve_force_reduces_to_eq1_and_is_continuous_at_touchdown():
     assert valve_piston_force_n(x, x_td, 4e5, A, L0, PATM, KLIN) == pytest.approx(expected)
 
 
-def test_eq12_statistics_on_a_long_sequence():
-    alpha, sigma, n = 0.95, 3.0, 400_000
-    seq = AR1Sequence(alpha, sigma, np.random.default_rng(7))
-    x = np.concatenate([seq.take(n // 4) for _ in range(4)])  # continued across calls
-    # effective sample size of an AR(1) for the mean: n (1 - alpha) / (1 + alpha)
-    n_eff = n * (1 - alpha) / (1 + alpha)
-    assert abs(x.mean()) < 4 * sigma / math.sqrt(n_eff)
-    assert x.var() == pytest.approx(sigma**2, rel=0.04)
-    lag1 = np.corrcoef(x[:-1], x[1:])[0, 1]
-    assert lag1 == pytest.approx(alpha, abs=0.005)
-    lag2 = np.corrcoef(x[:-2], x[2:])[0, 1]
-    assert lag2 == pytest.approx(alpha**2, abs=0.01)
+def test_the_ground_is_the_core_s_and_still_importable_from_here():
+    # the Eq. 12 ground moved to adaptix.ground (tests/core/test_ground.py); old imports keep working
+    import adaptix.ground
 
-
-def test_eq12_first_value_has_the_stationary_spread_and_is_seeded():
-    firsts = np.array([AR1Sequence(0.95, 2.0, np.random.default_rng(s)).take(1)[0] for s in range(4000)])
-    assert firsts.std() == pytest.approx(2.0, rel=0.05)
-    a = AR1Sequence(0.95, 2.0, np.random.default_rng(3)).take(50)
-    b = AR1Sequence(0.95, 2.0, np.random.default_rng(3)).take(50)
-    np.testing.assert_array_equal(a, b)
-    with pytest.raises(ValueError):
-        AR1Sequence(1.5, 1.0, np.random.default_rng(0))
-
-
-def make_ground(uneven, slope_deg=0.0, seed=1):
-    return GroundProfile(100e3, 100.0, math.radians(slope_deg), uneven=uneven, alpha=0.95, stiffness_std=10e3,
-                         damping_std=10.0, slope_std_rad=math.radians(0.5), cell_length_m=0.1,
-                         rng=np.random.default_rng(seed), chunk_cells=500)
-
-
-def test_flat_even_ground_is_nominal_and_sloped_ground_rises():
-    g = make_ground(False)
-    assert np.all(g.stiffness == 100e3) and np.all(g.damping == 100.0)
-    assert g.height_m(np.array([0.0, 12.3, 40.0])) == pytest.approx([0.0, 0.0, 0.0])
-    up = make_ground(False, slope_deg=6.0)
-    assert up.height_m(10.0) - up.height_m(0.0) == pytest.approx(10.0 * math.tan(math.radians(6.0)))
-
-
-def test_uneven_ground_statistics_continuity_and_growth():
-    g = make_ground(True)
-    g.cell_index(np.array([400.0]))  # grows the path on demand
-    assert g.end_x_m > 400.0
-    k = g.stiffness
-    assert k.mean() == pytest.approx(100e3, rel=0.05)
-    assert k.std() == pytest.approx(10e3, rel=0.2)
-    assert np.corrcoef(k[:-1], k[1:])[0, 1] == pytest.approx(0.95, abs=0.03)
-    # height is continuous across cell boundaries
-    edges = g.cell_start_x[1:200]
-    np.testing.assert_allclose(g.height_m(edges - 1e-9), g.height_m(edges + 1e-9), atol=1e-9)
-    # same seed, same ground
-    np.testing.assert_array_equal(make_ground(True, seed=5).stiffness, make_ground(True, seed=5).stiffness)
+    assert GroundProfile is adaptix.ground.GroundProfile and AR1Sequence is adaptix.ground.AR1Sequence
 
 
 def test_contact_normal_force_and_damping():
@@ -146,20 +100,6 @@ def test_vectorised_contact_law_matches_scalar_one():
             assert (fn[i], ft[i], sl[i]) == pytest.approx(foot_contact_force(d[i], vn[i], u[i], vt[i], 100e3, 100.0, 0.5))
         else:
             assert fn[i] == 0.0 and ft[i] == 0.0
-
-
-def test_changing_the_ground_ahead_keeps_it_continuous():
-    g = make_ground(True)
-    before = g.height_m(np.array([0.0, 3.0, 4.95]))
-    k_before = g.stiffness[:50].copy()
-    g.change_ahead(5.0, 20e3, 100.0, math.radians(6.0), 2e3, 10.0, math.radians(0.5))
-    np.testing.assert_allclose(g.height_m(np.array([0.0, 3.0, 4.95])), before)
-    np.testing.assert_array_equal(g.stiffness[:50], k_before)  # cells behind 5 m (x from -2 m) kept
-    ahead = g.cell_index(np.array([30.0]))[0]
-    assert g.stiffness[ahead:].mean() == pytest.approx(20e3, rel=0.15)
-    edges = g.cell_start_x[60:80]
-    np.testing.assert_allclose(g.height_m(edges - 1e-9), g.height_m(edges + 1e-9), atol=1e-9)
-    assert g.height_m(40.0) - g.height_m(20.0) == pytest.approx(20.0 * math.tan(math.radians(6.0)), rel=0.1)
 
 
 # -- the step kernel's laws (compiled; the same functions interpreted give the same numbers) ------------

@@ -18,7 +18,7 @@ Conventions (checked against DART and pinocchio in tests/solo/test_model.py):
   with the joint origins of the URDF (no rotation in any origin).
 
 Ground (paper Eq. 12 extended to 3D): the ground varies along the walking direction x
-in cells (stiffness, damping, slope, from adaptix_uped.physics.GroundProfile) and is
+in cells (stiffness, damping, slope, from adaptix.ground.GroundProfile) and is
 level across y. A foot below the surface feels the same spring-damper law as UPed's
 feet: normal F_n = max(0, K d - c v_n); tangential, now a 2D spring anchored at
 touchdown, F_t = -K u - c v_t, capped at |F_t| <= mu F_n (Coulomb circle), the anchor

@@ -39,12 +39,11 @@ from pathlib import Path
 import numpy as np
 from pydantic import Field, field_validator
 
+from adaptix.dart_world import physics_substeps, skeleton_world
+from adaptix.ground import GroundSettings
 from adaptix.parameters import ParameterSpec
-from adaptix.plant import Gait, LegLayout, Plant, Settings
+from adaptix.plant import Gait, LegLayout, Plant
 from adaptix.records import BlockRecord, MotorConstants
-
-# The ground is UPed's (Eq. 12 cells along the path), robot-agnostic; it is shared from there.
-from adaptix_uped.physics import GroundProfile
 
 from . import kernel
 from .description import SOLO12_ACTUATOR, ActuatorConstants
@@ -53,27 +52,16 @@ from .model import LEG_PREFIXES, N_DOFS, SoloModel
 FRONT = np.array([True, True, False, False])
 
 
-class Solo12Settings(Settings):
+class Solo12Settings(GroundSettings):
     """Operating conditions, controller gains and numerics of the simulated Solo-12.
 
-    Ground figures are UPed's (paper Sec. 4.1.1): AR(1) with alpha 0.95, 10% standard
-    deviation on stiffness and damping, 0.5 deg on slope; damping 100 N s/m; 100 kN/m.
+    The ground settings are the core's, the same as UPed's (adaptix.ground.GroundSettings:
+    the paper's Sec. 4.1.1 uneven ground, 100 kN/m).
     """
 
     dt_s: float = Field(default=1.0 / 3000.0, gt=0,
                         description="physics time step (s), must divide the 1 ms control period; the default, three "
                         "steps per period, passes the dt check of docs/solo12.md (0.5 ms does not)")
-    ground_stiffness_n_per_m: float = Field(default=100e3, gt=0, description="nominal K_gnd (N/m)")
-    ground_damping_ns_per_m: float = Field(default=100.0, ge=0, description="nominal ground damping (N s/m)")
-    slope_deg: float = Field(default=0.0, ge=-20, le=20, description="mean slope along the path, + uphill (deg)")
-    uneven: bool = Field(default=True, description="perturb stiffness, damping, slope along the path (Eq. 12)")
-    ar_alpha: float = Field(default=0.95, ge=0, le=1, description="alpha of Eq. 12")
-    stiffness_std_fraction: float = Field(default=0.10, ge=0, description="std of K_gnd / nominal")
-    damping_std_fraction: float = Field(default=0.10, ge=0, description="std of damping / nominal")
-    slope_std_deg: float = Field(default=0.5, ge=0, description="std of the slope (deg)")
-    # at least 1 mm, as UPed's: the ground is generated cell by cell, so a vanishing cell eats memory
-    ground_cell_length_m: float = Field(default=0.1, ge=1e-3, le=100.0,
-                                        description="path length per AR(1) sample (m), 1 mm to 100 m")
     friction_coefficient: float = Field(default=0.8, gt=0, description="Coulomb mu between foot and ground")
     cost_noise_std: float = Field(default=0.005, ge=0, description="std of the CoT measurement noise (Sec. 4.1.1)")
     hip_kp_nm_per_rad: float = Field(default=8.0, gt=0, description="HFE PD stiffness (N m/rad)")
@@ -175,11 +163,6 @@ class Solo12Plant(Plant):
             ),
         ]
 
-    _GROUND_SETTINGS = frozenset({
-        "ground_stiffness_n_per_m", "ground_damping_ns_per_m", "slope_deg",
-        "stiffness_std_fraction", "damping_std_fraction", "slope_std_deg",
-    })
-
     def update_settings(self, **changes: object) -> None:
         """Change operating conditions between blocks, effective at once (dt, gains, the
         ground from 0.5 m ahead of the trunk on); ``uneven``, ``ar_alpha`` and the cell
@@ -187,25 +170,15 @@ class Solo12Plant(Plant):
         super().update_settings(**changes)
         self.world.setTimeStep(self.settings.dt_s)
         self._check_dt()
-        if self._GROUND_SETTINGS & set(changes):
-            s = self.settings
-            self.ground.change_ahead(
-                float(self.skeleton.getPositions()[3]) + 0.5, s.ground_stiffness_n_per_m, s.ground_damping_ns_per_m,
-                math.radians(s.slope_deg), s.stiffness_std_fraction * s.ground_stiffness_n_per_m,
-                s.damping_std_fraction * s.ground_damping_ns_per_m, math.radians(s.slope_std_deg),
-            )
+        if self.settings.AHEAD_KEYS & set(changes):
+            self.ground.change_ahead(float(self.skeleton.getPositions()[3]) + 0.5, **self.settings.ground_figures())
 
     def reset(self, seed: int) -> None:
         """Standing pose a little above the ground, a new ground and noise stream, all from ``seed``."""
         s = self.settings
         self._check_dt()
         ground_rng, self._noise_rng = np.random.default_rng(seed).spawn(2)
-        self.ground = GroundProfile(
-            s.ground_stiffness_n_per_m, s.ground_damping_ns_per_m, math.radians(s.slope_deg), uneven=s.uneven,
-            alpha=s.ar_alpha, stiffness_std=s.stiffness_std_fraction * s.ground_stiffness_n_per_m,
-            damping_std=s.damping_std_fraction * s.ground_damping_ns_per_m,
-            slope_std_rad=math.radians(s.slope_std_deg), cell_length_m=s.ground_cell_length_m, rng=ground_rng,
-        )
+        self.ground = s.ground_profile(ground_rng)
         values = {p.name: p.initial * p.si_per_unit for p in self.parameters()}
         pose = self._stance_pose(values["knee_rest_angle"])
         q = np.zeros(N_DOFS)
@@ -345,19 +318,10 @@ class Solo12Plant(Plant):
         return min(self.settings.current_limit_a, self.actuator.current_limit_a)
 
     def _check_dt(self) -> None:
-        ratio = self.controller_period_s / self.settings.dt_s
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ValueError(f"dt_s = {self.settings.dt_s} s must divide the control period {self.controller_period_s} s")
-        self._substeps = int(round(ratio))
+        self._substeps = physics_substeps(self.controller_period_s, self.settings.dt_s)
 
     def _build_world(self) -> None:
-        import dartpy as dart
-
-        self.world = dart.simulation.World()
-        self.world.setGravity([0.0, 0.0, -9.81])
-        self.world.setTimeStep(self.settings.dt_s)
-        self.world.addSkeleton(self.skeleton)
-        self.skeleton.setSelfCollisionCheck(False)
+        self.world = skeleton_world(self.skeleton, self.settings.dt_s)
         self._forces = np.zeros(N_DOFS)
 
     def _gains(self, values_si: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
