@@ -146,7 +146,10 @@ class Solo12Plant(Plant):
             # near 20 deg, is interior and the sweep's 5 deg column has a fall and a higher CoT (docs/knee.md).
             ParameterSpec(
                 name="knee_rest_angle", initial=90.0, lower=5.0, upper=120.0, unit="deg",
-                si_per_unit=math.pi / 180.0, step=1.5, saturation=25.0,
+                # c = 4 deg (was 1.5): from the 90 deg start to the optimum near 20 deg is 70 deg, and with
+                # d = 2 the step shrinks with the CoT; at 1.5 the rest angle covered 20-30 deg in 300 blocks
+                # (4 parameters: 75 updates) and was still falling (docs/knee.md section 6)
+                si_per_unit=math.pi / 180.0, step=4.0, saturation=25.0,
                 description="nominal knee flexion in stance (0 = straight leg; the robot stands at ~92 deg)",
             ),
             ParameterSpec(
