@@ -75,15 +75,16 @@ def add_run_options(p: argparse.ArgumentParser, *, adapter: bool = True) -> None
                    "adaptix plugins NAME lists a plant's or gait's parameters)")
 
 
-def parse_set(text: str) -> tuple[str, object]:
+def parse_set(text: str, flag: str = "--set", example: str = "plant_settings.slope_deg=6") -> tuple[str, object]:
     """``plant_settings.slope_deg=6`` -> ("plant_settings.slope_deg", 6); the value is read as a TOML
-    value (numbers, true/false, [lists], "strings"), else taken as a bare string (``gait=bound``)."""
+    value (numbers, true/false, [lists], "strings"), else taken as a bare string (``gait=bound``).
+    The one KEY=VALUE grammar of every command and script; ``flag`` and ``example`` word its error."""
     import tomllib
 
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
-        raise ValueError(f"--set {text!r}: expected KEY=VALUE, e.g. plant_settings.slope_deg=6")
+        raise ValueError(f"{flag} {text!r}: expected KEY=VALUE, e.g. {example}")
     try:
         return key, tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:

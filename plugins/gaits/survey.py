@@ -15,26 +15,21 @@ forward and shown only where all did. Prints Markdown tables (docs/gaits.md).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from adaptix.cli.common import parse_set
 from adaptix.config import RunConfig, resolve
 
 
-def _pairs(items: Sequence[str]) -> dict[str, object]:
-    out: dict[str, object] = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"expected NAME=VALUE, got {item!r}")
-        try:
-            out[name] = json.loads(value)
-        except json.JSONDecodeError:
-            out[name] = value
-    return out
+def _pairs(items: Sequence[str], flag: str) -> dict[str, object]:
+    """``KEY=VALUE`` settings in the grammar of ``adaptix run --set`` (VALUE a TOML value, else a string)."""
+    try:
+        return dict(parse_set(item, flag, example="duty_factor=0.8") for item in items)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def survey_point(setup, point: Mapping[str, float], seeds: Sequence[int], blocks: int) -> dict[str, float | str]:
@@ -94,8 +89,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--plant", default="uped")
     p.add_argument("--gait", default="trot")
     p.add_argument("--omega", type=float, default=105.0, help="hip_angular_velocity_deg_s (deg/s)")
-    p.add_argument("--gait-set", action="append", default=[], metavar="NAME=VALUE", help="gait setting")
-    p.add_argument("--plant-set", action="append", default=[], metavar="NAME=VALUE", help="plant setting")
+    p.add_argument("--gait-set", action="append", default=[], metavar="KEY=VALUE", help="gait setting")
+    p.add_argument("--plant-set", action="append", default=[], metavar="KEY=VALUE", help="plant setting")
     p.add_argument("--grid", action="append", metavar="NAME=V1,V2,...",
                    help="two axes, rows first (default: stride_angle 10..25 by 2.5, touchdown_pressure 2,3,4,5,6,8,10)")
     p.add_argument("--seeds", default="0,1")
@@ -106,8 +101,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit("--grid: give exactly two axes")
     rows, columns = _axis(grid[0]), _axis(grid[1])
     config = RunConfig(plant=args.plant, gait=args.gait, adapt=[rows[0], columns[0]],
-                       plant_settings={"cost_noise_std": 0.0, **_pairs(args.plant_set)},
-                       gait_settings={"hip_angular_velocity_deg_s": args.omega, **_pairs(args.gait_set)})
+                       plant_settings={"cost_noise_std": 0.0, **_pairs(args.plant_set, "--plant-set")},
+                       gait_settings={"hip_angular_velocity_deg_s": args.omega, **_pairs(args.gait_set, "--gait-set")})
     results = survey(config, rows, columns, [int(s) for s in args.seeds.split(",")], args.blocks)
     sets = ", ".join([f"omega {args.omega:g} deg/s", *args.gait_set, *args.plant_set])
     for key, title, fmt in (("velocity_m_s", "mean forward velocity (m/s)", "{:+.2f}"),

@@ -6,7 +6,7 @@
     python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
     python -m adaptix_uped.fidelity dt --grid --p 2,2.5,3,3.5,4,5,6,8,10   # ... over a whole grid
 
-``--set NAME=VALUE`` (repeatable) passes plant settings, e.g. ``--set description_path=variant.toml
+``--set KEY=VALUE`` (repeatable) passes plant settings, e.g. ``--set description_path=variant.toml
 --set urdf_path=variant.urdf`` to measure a variant of the robot description (docs/uped.md, "Calibration").
 
 Each point: reset(seed), one 5-stride block to walk in, then ``--blocks`` 5-stride blocks
@@ -21,6 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from adaptix.cli.common import parse_set
 from adaptix.metrics import ElectricalCoT
 
 # (omega deg/s, r deg, P_td 1e5 Pa, paper's V m/s): Table 2's flat 100 kN/m optima
@@ -70,20 +71,12 @@ def evaluate(r_deg: float, p_1e5_pa: float, omega_deg_s: float = 105.0, blocks: 
 
 
 def _plant_settings(pairs: Sequence[str]) -> dict[str, object]:
-    """``NAME=VALUE`` pairs as plant settings; VALUE is read as JSON when it parses (numbers, true/false),
-    else kept as a string (paths)."""
-    import json
-
-    settings: dict[str, object] = {}
-    for pair in pairs:
-        name, sep, value = pair.partition("=")
-        if not sep or not name:
-            raise SystemExit(f"--set expects NAME=VALUE, got {pair!r}")
-        try:
-            settings[name] = json.loads(value)
-        except json.JSONDecodeError:
-            settings[name] = value
-    return settings
+    """``KEY=VALUE`` pairs as plant settings, in the grammar of ``adaptix run --set`` (VALUE a TOML
+    value when it parses: numbers, true/false; else kept as a string: paths)."""
+    try:
+        return dict(parse_set(pair, example="dt_s=0.0005") for pair in pairs)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def _speeds(args) -> None:
@@ -177,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
         p.add_argument("--omega", type=float, default=105.0)
         p.add_argument("--r", default="10,12.5,15,17.5,20,22.5,25")
         p.add_argument("--p", default="2,3,4,5,6,8,10", help="P_td values in 1e5 Pa")
-        p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="plant setting, e.g. description_path=variant.toml (repeatable)")
         if name == "dt":
             p.add_argument("--grid", action="store_true",

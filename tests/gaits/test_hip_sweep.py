@@ -89,3 +89,10 @@ def test_survey_reports_backward_walking_as_velocity_and_no_cot(monkeypatch):
     assert results[(20.0, 1.0)]["cot"] == pytest.approx(2 * results[(20.0, 2.0)]["cot"])  # CoT ~ 1 / speed
     table = survey_module.markdown(results, rows, columns, "cot").splitlines()
     assert table[2] == "| 10 | - | - |" and table[3].startswith("| 20 | ")
+
+
+def test_survey_settings_use_the_run_commands_key_value_grammar():
+    assert survey_module._pairs(["duty_factor=0.8", "uneven=false", "swing_valve=vent"], "--gait-set") == {
+        "duty_factor": 0.8, "uneven": False, "swing_valve": "vent"}
+    with pytest.raises(SystemExit, match=r"--plant-set 'slope_deg': expected KEY=VALUE"):
+        survey_module._pairs(["slope_deg"], "--plant-set")

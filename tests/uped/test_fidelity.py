@@ -8,7 +8,7 @@ from adaptix_uped import fidelity
 def test_set_parses_plant_settings():
     assert fidelity._plant_settings(["dt_s=0.0005", "swing_valve=vent", "uneven=false", "description_path=a/b.toml"]) == {
         "dt_s": 0.0005, "swing_valve": "vent", "uneven": False, "description_path": "a/b.toml"}
-    with pytest.raises(SystemExit, match="NAME=VALUE"):
+    with pytest.raises(SystemExit, match="expected KEY=VALUE"):  # adaptix run --set's grammar and words
         fidelity._plant_settings(["dt_s"])
 
 
