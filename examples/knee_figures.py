@@ -128,17 +128,17 @@ def figure(store: RunStore, experiment_ids: list[int], path: str, minimum: float
 
     fig, (ax_cost, ax_rest, ax_k) = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
     window = 50
-    for exp_id in experiment_ids:
-        name = store.experiment(exp_id)["name"]
+    for n, exp_id in enumerate(experiment_ids):
+        name, color = store.experiment(exp_id)["name"], f"C{n}"  # one colour per experiment in every panel
         _, costs, values = _runs(store, exp_id)
         curve = np.convolve(costs.mean(axis=0), np.ones(window) / window, mode="valid")
-        ax_cost.plot(np.arange(window, costs.shape[1] + 1), curve, label=name)
+        ax_cost.plot(np.arange(window, costs.shape[1] + 1), curve, color=color, label=name)
         for ax, param in ((ax_rest, "knee_rest_angle"), (ax_k, "knee_stiffness")):
             if param in values:
                 v = values[param]
                 blocks = np.arange(1, v.shape[1] + 1)
-                ax.plot(blocks, v.mean(axis=0), label=name)
-                ax.fill_between(blocks, v.min(axis=0), v.max(axis=0), alpha=0.15)
+                ax.plot(blocks, v.mean(axis=0), color=color, label=name)
+                ax.fill_between(blocks, v.min(axis=0), v.max(axis=0), color=color, alpha=0.15)
     if minimum:
         ax_cost.axhline(minimum, color="k", lw=0.8, ls="--", label=f"knee sweep minimum {minimum:g}")
     ax_cost.set_ylabel(f"CoT, mean over runs\n({window}-block running mean)")
