@@ -499,7 +499,7 @@ def main(argv: list[str] | None = None) -> None:
     from adaptix.execution import make_executor
     from adaptix.store import DEFAULT_STORE_PATH, RunStore
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m adaptix_uped.identify", description=__doc__.splitlines()[0])
     parser.add_argument("--store", default=str(DEFAULT_STORE_PATH), help="run store (SQLite file)")
     parser.add_argument("--executor", choices=("local", "dask", "serial"), default="local")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (local / local Dask)")
@@ -516,6 +516,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")
     parser.add_argument("--out", type=Path, default=None, help="also write the report (Markdown) and best (JSON) here")
     args = parser.parse_args(argv)
+    if args.report and not Path(args.store).is_file():  # a report reads a store; it must not create one
+        raise SystemExit(f"no run store at {args.store}")
     store = RunStore(args.store)
     if args.report:
         best = None

@@ -167,3 +167,10 @@ def test_stage3_scales_every_leg_link_and_counts_the_largest_cliff():
     step = _shape_sweep(lambda r, p: 0.2 if p < 4.0 else 0.34)
     assert identify.shape_terms(step, "largest")["cliff_term"] == pytest.approx(((0.7 - 0.25) / 0.25) ** 2)
     assert identify.shape_terms(step)["cliff_term"] < 0.4
+
+
+def test_a_report_of_a_missing_store_says_so_and_creates_nothing(tmp_path):
+    missing = tmp_path / "none.db"
+    with pytest.raises(SystemExit, match="no run store at"):
+        identify.main(["--report", "--store", str(missing)])
+    assert not missing.exists()
