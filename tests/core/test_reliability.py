@@ -66,9 +66,16 @@ def slow_env(tmp_path_factory):
     return env
 
 
+def _as_in_a_terminal() -> None:
+    # a command started from a terminal has Ctrl-C's default action; one the suite starts inherits the
+    # suite's, and a suite run as a background job of a shell (``.ci/run &``) has SIGINT ignored
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def adaptix(*args, env, **kw):
     return subprocess.Popen([sys.executable, "-m", "adaptix", *map(str, args)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_as_in_a_terminal, **kw)
 
 
 def told_lines(out: Path) -> int:
