@@ -400,7 +400,8 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes
     tag = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:8]
     exp_id, resumed = ctx.store.open_experiment("identify", f"uped-{tag}", identity, seed, resume=True)
-    log(f"identify stage {stage}: experiment {exp_id} ({'resumed' if resumed else 'new'}), {len(setup.unknowns)} unknowns, "
+    log(f"identify stage {stage}: experiment {exp_id} ({'resumed' if resumed else 'new'}), "
+        f"{len(setup.unknowns)} unknowns, "
         f"popsize {popsize}, {generations} generation(s)")
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed, "bounds": [0.0, 1.0],
                                              "verbose": -9})
@@ -476,7 +477,8 @@ def report(best: dict) -> str:
                      + ("fell" if f["model"] is None else f"{f['model']:.4f}") + " |")
     if best.get("shape"):
         shape = best["shape"]
-        lines += ["", f"Figure 3's shape (stage 2's 5 x 6 grid): largest relative jump between neighbouring cells "
+        lines += ["", "Figure 3's shape (the 5 x 6 grid of stages 2-3): largest relative jump between neighbouring "
+                  f"cells "
                   f"{shape['largest_jump']:.2f} (free up to {CLIFF_FREE:g}; term {shape['cliff_term']:.2f}); "
                   f"each minimum against its lowest neighbour (term {shape['minimum_term']:.2f}):", ""]
         lines += [f"- ({m[R]:g}, {m[P]:g}): " + ("fell" if m["excess"] is None else f"{100 * m['excess']:+.1f}%")
