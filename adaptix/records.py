@@ -87,6 +87,21 @@ class BlockRecord:
     cost_noise: float = 0.0
     extras: dict[str, float] = field(default_factory=dict)
 
+    @classmethod
+    def uniformly_sampled(cls, *, start_time_s: float, sample_period_s: float, motor_current_a: np.ndarray,
+                          joint_velocity_rad_s: np.ndarray, forward_distance_m: float, stride_period_s: float,
+                          n_strides: int, **fields) -> BlockRecord:
+        """A block sampled every ``sample_period_s`` (s) from ``start_time_s`` (s), one row per sample of
+        ``motor_current_a``, as the simulated plants record it: the time axis (the sample times end each
+        period), the periods, V(m) = distance / (n dt) of Eq. 4 and the stride starts follow from those.
+        ``fields``: the rest of the record (mass, motor, noise, extras, ...)."""
+        n = len(motor_current_a)
+        return cls(time_s=start_time_s + sample_period_s * np.arange(1, n + 1),
+                   sample_period_s=np.full(n, sample_period_s), motor_current_a=motor_current_a,
+                   joint_velocity_rad_s=joint_velocity_rad_s, forward_distance_m=forward_distance_m,
+                   mean_forward_velocity_m_s=forward_distance_m / (n * sample_period_s),
+                   stride_start_s=start_time_s + stride_period_s * np.arange(n_strides), **fields)
+
     @property
     def duration_s(self) -> float:
         """Block duration: the sum of the sampling periods."""

@@ -159,18 +159,17 @@ class UPedPlant(Plant):
             return self._invalid(constants, mass, self._fallen)
         in_contact = in_contact.astype(bool)
         x1 = float(self.skeleton.getPosition(0))
-        duration = n * ts
         # along-path distance on the mean slope
         distance = (x1 - x0) / math.cos(self.settings.to_si()["slope_rad"])
         noise = float(self._noise_rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std > 0 else 0.0
-        return BlockRecord(
-            time_s=t0 + ts * np.arange(1, n + 1),
-            sample_period_s=np.full(n, ts),
+        return BlockRecord.uniformly_sampled(
+            start_time_s=t0,
+            sample_period_s=ts,
             motor_current_a=current,
             joint_velocity_rad_s=hip_velocity,
             forward_distance_m=distance,
-            mean_forward_velocity_m_s=distance / duration,
-            stride_start_s=t0 + period * np.arange(n_strides),
+            stride_period_s=period,
+            n_strides=n_strides,
             total_mass_kg=mass,
             motor=constants,
             valid=True,

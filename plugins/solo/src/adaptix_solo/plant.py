@@ -248,14 +248,14 @@ class Solo12Plant(Plant):
         swing_samples = int(swing.sum())
         noise = float(self._noise_rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std > 0 else 0.0
         current = rec[:, kernel.R_AMPS:kernel.R_AMPS + 12]
-        return BlockRecord(
-            time_s=t0 + ts * np.arange(1, n + 1),
-            sample_period_s=np.full(n, ts),
+        return BlockRecord.uniformly_sampled(
+            start_time_s=t0,
+            sample_period_s=ts,
             motor_current_a=current,
             joint_velocity_rad_s=rec[:, kernel.R_JOINTV:kernel.R_JOINTV + 12],
             forward_distance_m=distance,
-            mean_forward_velocity_m_s=distance / duration,
-            stride_start_s=t0 + period * np.arange(n_strides),
+            stride_period_s=period,
+            n_strides=n_strides,
             total_mass_kg=mass,
             motor=constants,
             valid=True,
