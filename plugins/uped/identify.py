@@ -498,11 +498,10 @@ def report(best: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from adaptix.execution import make_executor
     from adaptix.store import DEFAULT_STORE_PATH, RunStore
 
     parser = argparse.ArgumentParser(prog="python -m adaptix_uped.identify", description=__doc__.splitlines()[0])
-    parser.add_argument("--store", default=str(DEFAULT_STORE_PATH), help="run store (SQLite file)")
+    parser.add_argument("--store", type=Path, default=DEFAULT_STORE_PATH, help="run store (SQLite file)")
     parser.add_argument("--executor", choices=("local", "dask", "serial"), default="local")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (local / local Dask)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address")
@@ -520,10 +519,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.report and not Path(args.store).is_file():  # a report reads a store; it must not create one
         raise SystemExit(f"no run store at {args.store}")
-    store = RunStore(args.store)
     if args.report:
         best = None
-        for e in store.list_experiments():
+        for e in RunStore(args.store).list_experiments():
             of_stage = e["kind"] == "identify" and e["config"].get("stage", 1) == args.stage
             stats = e["statistics"] if of_stage else None
             if stats and stats.get("best") and (best is None or stats["best"]["objective"] < best["objective"]):
@@ -531,23 +529,22 @@ def main(argv: list[str] | None = None) -> None:
         if best is None:
             raise SystemExit(f"no stage-{args.stage} identification in this store yet")
     else:
-        from adaptix.cli.common import exit_code_of_signal
-        from adaptix.run import signals_deferred, terminate_like_ctrl_c
+        from adaptix.cli.common import exit_code_of_signal, experiment_context
 
-        workers = None if args.executor == "dask" and args.scheduler else args.workers
-        executor = make_executor(args.executor, None if args.executor == "serial" else workers, args.scheduler)
+        # the commands' own store + executor context: SIGTERM/SIGHUP end it like Ctrl-C, and a second
+        # signal cannot cut the executor's shutdown short; the identification always resumes, and logs
+        # one line per generation instead of a progress bar per sweep
+        if args.executor == "serial" or (args.executor == "dask" and args.scheduler):
+            args.workers = None  # serial runs in this process; a cluster has its own workers
+        args.resume, args.quiet = True, True
         try:
-            with terminate_like_ctrl_c():  # SIGTERM/SIGHUP end it like Ctrl-C: the store keeps what finished
-                ctx = ExperimentContext(store, executor, resume=True)
+            with experiment_context(args) as ctx:
                 best = identify(ctx, generations=args.generations, popsize=args.popsize, sigma=args.sigma,
                                 seed=args.seed, duration_s=args.duration, stage=args.stage)
         except KeyboardInterrupt as exc:
             print(f"identification interrupted; every finished grid point is in {args.store}: run the same "
                   "command again to resume", file=sys.stderr)
             raise SystemExit(exit_code_of_signal(exc)) from None
-        finally:
-            with signals_deferred():  # a second signal cannot cut the executor's shutdown short
-                executor.shutdown(wait=True, cancel_futures=True)
     text = report(best)
     print(text)
     if args.out is not None:

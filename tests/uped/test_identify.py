@@ -105,6 +105,9 @@ def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prio
     from adaptix_uped.settings import UPedSettings
 
     assert UPedSettings().swing_valve == best["settings"]["swing_valve"] == identify.STRUCTURE["swing_valve"]
+    # stage 2 starts from the same candidate, written out in identify.STAGE1_BEST
+    assert [identify.STAGE1_BEST[(u.section, u.key)] for u in UNKNOWNS] == pytest.approx(
+        [u.value(x) for u, x in zip(UNKNOWNS, best["theta"])], rel=1e-5)
     prior = identify.prior_theta()
     assert prior != pytest.approx(current_theta())
     assert [u.value(x) for u, x in zip(UNKNOWNS, prior)] == pytest.approx(
