@@ -41,8 +41,8 @@ N_ISTATE = 4
 # scalar parameters
 (P_KP, P_KI, P_KD, P_ILIM, P_TS, P_ILIMIT, P_TPA, P_PTD, P_AREA, P_CHAMBER, P_PATM, P_KLIN,
  P_ROD_AREA, P_SUPPLY, P_DEAD, P_KEEP, P_VFAST, P_VCUSH, P_CUSHION, P_CLIM, P_MU, P_PENALTY, P_STOPK,
- P_STOPC, P_STROKE, P_PITCH, P_CLEAR, P_GX0, P_INVCELL, P_MAXCOMP) = range(30)
-N_PARAMS = 30
+ P_STOPC, P_STROKE, P_PITCH, P_CLEAR, P_GX0, P_INVCELL, P_MAXCOMP, P_CLOSE_AT_CONTACT) = range(31)
+N_PARAMS = 31
 # ground table rows (as GroundProfile.as_lists)
 G_Z, G_TAN, G_X, G_COS, G_SIN, G_K, G_C = range(7)
 # leg geometry columns; leg dof columns; kinematics scratch columns (leg_points' results)
@@ -103,6 +103,27 @@ def end_of_sample(j, q, v, fs, ist, dofs, gnd, par, rec, rec_contact, record):
 
 
 @njit
+def held_valve_mode(scheduled: int, current: int, in_contact: int) -> int:
+    """The valve state of one leg at a controller sample when the held charge closes at the
+    detected touchdown (setting ``valve_closing = "touchdown"``) instead of the planned one.
+
+    A charge held retracted (VALVE_HELD) closes the valve at the first sample the foot is in
+    contact, early or late against the gait's plan: past the planned touchdown a foot still
+    in the air keeps its charge held (the leg stays short, its gas at P_td), and a valve closed
+    by an early contact stays closed for the rest of that swing's charge. Every other state
+    follows the schedule.
+    """
+    if current == VALVE_HELD:
+        if in_contact != 0:
+            return VALVE_CLOSED
+        if scheduled == VALVE_CLOSED:
+            return VALVE_HELD
+    elif current == VALVE_CLOSED and scheduled == VALVE_HELD:
+        return VALVE_CLOSED
+    return scheduled
+
+
+@njit
 def hip_current_a(error_rad, rate_error_rad_s, integral_a, kp, ki, kd, ts, integral_limit_a, current_limit_a):
     """The hip PID at the controller period: (current command, new integrator), A; the integrator
     clipped (anti-windup) and the command clipped at the current limit."""
@@ -142,8 +163,11 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
             if fall:
                 return fall << FALL_SHIFT
         # -- valves, commanded by gait phase: closing traps the gas at P_td and the current stroke
+        close_at_contact = par[P_CLOSE_AT_CONTACT] != 0.0
         for i in range(4):
             m = modes[j, i]
+            if close_at_contact:
+                m = held_valve_mode(m, ist[i, I_MODE], ist[i, I_CONTACT])
             if m == VALVE_CLOSED and ist[i, I_MODE] != VALVE_CLOSED:
                 fs[i, F_VALVE_REF] = q[dofs[i, D_PISTON]]
             ist[i, I_MODE] = m

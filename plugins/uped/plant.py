@@ -278,6 +278,7 @@ class UPedPlant(Plant):
         par[kernel.P_GX0] = self.ground.start_x_m
         par[kernel.P_INVCELL] = 1.0 / self.ground.cell_length_m
         par[kernel.P_MAXCOMP] = self._max_compression
+        par[kernel.P_CLOSE_AT_CONTACT] = 1.0 if self.settings.valve_closing == "touchdown" else 0.0
         return par
 
     def _fall_reason(self, code: int, q) -> str:

@@ -52,6 +52,12 @@ class UPedSettings(GroundSettings):
         "vented (the double-acting piston retracts the leg; with 'retract_held' the rod side also holds it retracted "
         "while the cap side is charged, until the planned touchdown), cap side vented only, or cap side on the P_td supply",
     )
+    valve_closing: Literal["planned", "touchdown"] = Field(
+        default="planned",
+        description="swing_valve 'retract_held': the valve closes (rod side vented, gas trapped at P_td) at the gait's "
+        "planned touchdown, or at the first controller sample the foot is in contact, early or late (the controller "
+        "detecting touchdown), so that a leg still in the air stays held short with its gas at P_td",
+    )
     recharge_fraction: float = Field(
         default=0.08, gt=0, le=1,
         description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"

@@ -14,6 +14,7 @@ from adaptix_gaits.trot import TrotGait
 from adaptix_uped.description import load_description
 from adaptix_uped.blocks import swing_after_liftoff
 from adaptix_uped.plant import UPedPlant
+from adaptix_uped.kernel import held_valve_mode
 from adaptix_uped.valves import VALVE_CLOSED, VALVE_HELD, VALVE_RETRACT, VALVE_SUPPLY, VALVE_VENT
 from adaptix_uped.plugin import adaptix_plants
 
@@ -135,6 +136,7 @@ def _kernel_run(kernel, seed, switch_to=None, **settings):
     (1, {}),
     (0, {"dt_s": 0.0005, "swing_valve": "vent", "piston_hard_stop": "joint_limit"}),
     (2, {"swing_valve": "retract_held"}),
+    (0, {"valve_closing": "touchdown"}),
 ])
 def test_numba_kernel_gives_the_numbers_of_the_python_loop(seed, settings):
     """kernel.step compiled and the same code interpreted (compiled.interpreted): bit-identical blocks,
@@ -214,6 +216,23 @@ def test_valve_schedule_retracts_then_charges_before_touchdown():
     assert (modes_held[100:300 - lead] == VALVE_RETRACT).all() and (modes_held[300 - lead:300] == VALVE_HELD).all()
     old = UPedPlant({"swing_valve": "vent"})._valve_schedule(swing)[:, 0]
     assert (old[100:284] == VALVE_VENT).all() and (old[284:300] == VALVE_SUPPLY).all()  # 8% recharge
+
+
+def test_a_held_charge_closes_at_the_detected_touchdown_when_asked():
+    """valve_closing = "touchdown": the held charge closes at the first sample in contact, early or late
+    against the plan, and a valve closed early stays closed for the rest of that charge."""
+    held, closed, retract = VALVE_HELD, VALVE_CLOSED, VALVE_RETRACT
+    assert held_valve_mode(held, held, 0) == held  # charging in the air, as planned
+    assert held_valve_mode(held, held, 1) == closed  # early contact: closes now
+    assert held_valve_mode(held, closed, 0) == closed  # ... and stays closed over the planned charge
+    assert held_valve_mode(closed, held, 0) == held  # planned touchdown passed, foot in the air: held short
+    assert held_valve_mode(closed, held, 1) == closed  # late touchdown: closes at contact
+    assert held_valve_mode(retract, closed, 0) == retract  # the next swing retracts as scheduled
+    assert held_valve_mode(held, retract, 1) == held  # a scuffing retracted foot does not start a stance
+    # on the robot: the two closings walk differently at a P_td where the hold wins (2.5e5 Pa)
+    planned = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1)[2]]
+    touchdown = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1, valve_closing="touchdown")[2]]
+    assert planned != touchdown
 
 
 def test_retraction_clears_the_swing_feet_at_the_105_optimum():
