@@ -74,6 +74,15 @@ TABLE3 = (
 #: Table 3's two speed-change sets (Sec. 4.1.4): omega before and after block 301 of 600.
 SPEED_CHANGES = {"set 1": (105.0, 70.0), "set 2": (70.0, 105.0)}
 
+#: Sec. 4.1.4: after the change the runs end "within 6.67% and 3.5% of the optimal values" (set 1, set 2).
+SPEED_CHANGE_EXCESS_PCT = {"set 1": 6.67, "set 2": 3.5}
+
+#: Figure 3's three local minima at 105 deg/s on flat 100 kN/m ground: (r deg, P_td 1e5 Pa, CoT).
+FIGURE3_MINIMA = ((15.0, 2.5, 0.2513), (20.75, 2.5, 0.2593), (16.5, 6.25, 0.3269))
+
+#: Sec. 4.1.3: the forward speeds (m/s) at 70 / 105 / 140 deg/s.
+FORWARD_SPEEDS_M_S = {70.0: 0.30, 105.0: 0.44, 140.0: 0.65}
+
 
 def learning_rates(omega_deg_s: float) -> tuple[float, float]:
     """c for (r in deg, P_td in 1e5 Pa), Sec. 4.1.3: 0.6 and 0.3 at 140 deg/s, else 0.3 and 0.15."""

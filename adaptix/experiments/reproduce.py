@@ -19,13 +19,16 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 
 from ..config import RunConfig
 from ..loop import steady_state_window
 from ..runio import atomic_write_text, package_versions
 from .montecarlo import MonteCarloResult
-from .paper import (SPEED_CHANGES, TABLE2, TABLE3, PaperConditions, Table2Row, learning_rates,
-                    lowest_pressure_1e5pa)
+from .paper import (FIGURE3_MINIMA, SPEED_CHANGE_EXCESS_PCT, SPEED_CHANGES, TABLE2, TABLE3, PaperConditions,
+                    Table2Row, learning_rates, lowest_pressure_1e5pa)
+from .stats import descend
 from .runner import ExperimentContext, run_montecarlo, run_sweep
 from .sweep import GridAxis, SweepResult
 
@@ -246,6 +249,111 @@ def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
     return notes
 
 
+#: how near counts as agreeing with the paper (issue 9 section 3): optimum CoT within 15 %, its
+#: location within 2 deg and 1e5 Pa; the online runs at most the paper's excess, never over its 8.7 %
+COST_TOLERANCE = 0.15
+R_TOLERANCE_DEG = 2.0
+P_TOLERANCE_1E5PA = 1.0
+LARGEST_PAPER_EXCESS_PCT = max(row.excess_pct for row in TABLE2)
+
+
+def runs_in_optimum_valley(result: ConditionResult, paper: PaperConditions) -> tuple[int, int]:
+    """(runs, of all complete runs) whose steady state (mean parameters over the last window)
+    lies in the sweep optimum's valley: the nearest grid point descends (stats.descend) to the
+    grid's optimum, not to another local minimum."""
+    sweep, mc = result.sweep, result.montecarlo
+    grid = sweep.valid_grid
+    if not mc.complete_runs or not np.isfinite(grid).any():
+        return 0, len(mc.complete_runs)
+    optimum = np.unravel_index(np.nanargmin(grid), grid.shape)
+    window = mc.windows()[-1]
+    inside = 0
+    for run in mc.complete_runs:
+        start = []
+        for axis in sweep.axes:
+            final = float(np.mean(run["values"][axis.name][window.first - 1:window.last]))
+            start.append(int(np.argmin(np.abs(np.asarray(axis.values, dtype=float) - final))))
+        inside += descend(grid, tuple(start)) == tuple(int(i) for i in optimum)
+    return inside, len(mc.complete_runs)
+
+
+def agreement(results: list[ConditionResult], changes: list[SpeedChangeResult], paper: PaperConditions) -> list[dict]:
+    """Issue 9's section 3 counted on this reproduction: one row per target with what was measured
+    and whether it is met (rows whose conditions were not run are left out)."""
+    R, P = paper.stride_angle, paper.touchdown_pressure
+    t2 = [r for r in table2_rows(results, paper) if math.isfinite(r["opt_cost"])]
+    rows = []
+
+    def add(target: str, measured: str, met: bool):
+        rows.append({"target": target, "measured": measured, "met": met})
+
+    def cond(r):
+        return f"{r['slope_deg']:+g}/{r['omega_deg_s']:g}/{r['k_gnd_kn_m']:g}"
+
+    if t2:
+        n, need = len(t2), math.ceil(0.8 * len(t2))
+        rel = {cond(r): (r["opt_cost"] / r["paper_opt_cost"] - 1) * 100 for r in t2}
+        miss = [f"{k} {v:+.0f}%" for k, v in rel.items() if abs(v) > 100 * COST_TOLERANCE]
+        add(f"optimum CoT within {100 * COST_TOLERANCE:g}% of the paper's, >= {need} of {n}",
+            f"{n - len(miss)} of {n}" + (f" (misses: {', '.join(miss)})" if miss else ""), n - len(miss) >= need)
+        near = [r for r in t2 if abs(r["opt_r_deg"] - r["paper_opt_r_deg"]) <= R_TOLERANCE_DEG
+                and abs(r["opt_p_1e5pa"] - r["paper_opt_p_1e5pa"]) <= P_TOLERANCE_1E5PA]
+        far = [f"{cond(r)} ({r['opt_r_deg']:g}, {r['opt_p_1e5pa']:g})" for r in t2 if r not in near]
+        add(f"optimum within {R_TOLERANCE_DEG:g} deg and {P_TOLERANCE_1E5PA:g}e5 Pa of the paper's, >= {need} of {n}",
+            f"{len(near)} of {n}" + (f" (misses: {', '.join(far)})" if far else ""), len(near) >= need)
+    main = next((r for r in results if (r.paper.slope_deg, r.paper.omega_deg_s, r.paper.k_gnd_kn_m) == (0, 105, 100)),
+                None)
+    if main is not None and main.sweep.minima:
+        found = []
+        for r_deg, p_1e5pa, _ in FIGURE3_MINIMA:
+            hit = [m for m in main.sweep.minima if abs(m[R] - r_deg) <= R_TOLERANCE_DEG
+                   and abs(m[P] - p_1e5pa) <= P_TOLERANCE_1E5PA]
+            found.append(f"({r_deg:g}, {p_1e5pa:g}): " + (f"ours at ({hit[0][R]:g}, {hit[0][P]:g})" if hit else "none"))
+        add("Figure 3's three local minima each matched by one of ours within the tolerances",
+            "; ".join(found), all(not f.endswith("none") for f in found))
+    flat = {r["omega_deg_s"]: r for r in t2 if r["slope_deg"] == 0 and r["k_gnd_kn_m"] == 100}
+    if len(flat) > 1:
+        r_opt = [flat[w]["opt_r_deg"] for w in sorted(flat)]
+        add("r_opt rises with omega (flat, 100 kN/m)",
+            " / ".join(f"{r:g}" for r in r_opt) + f" deg at {' / '.join(f'{w:g}' for w in sorted(flat))} deg/s",
+            all(a < b for a, b in zip(r_opt, r_opt[1:])))
+    soft = {r["omega_deg_s"]: r for r in t2 if r["slope_deg"] == 0 and r["k_gnd_kn_m"] == 20}
+    pairs = [(w, soft[w]["opt_p_1e5pa"], flat[w]["opt_p_1e5pa"]) for w in sorted(soft) if w in flat]
+    if pairs:
+        add("P_opt on 20 kN/m at least that on 100 kN/m",
+            f"{sum(s >= h for _, s, h in pairs)} of {len(pairs)} ("
+            + ", ".join(f"{w:g} deg/s: {s:g} vs {h:g}" for w, s, h in pairs) + ")",
+            all(s >= h for _, s, h in pairs))
+    online = [r for r in t2 if math.isfinite(r["excess_pct"])]
+    if online:
+        n, need = len(online), math.ceil(0.8 * len(online))
+        within = [r for r in online if r["excess_pct"] <= r["paper_excess_pct"]]
+        add(f"online steady-state excess at most the paper's, >= {need} of {n}", f"{len(within)} of {n}",
+            len(within) >= need)
+        worst = max(online, key=lambda r: r["excess_pct"])
+        add(f"online excess at most {LARGEST_PAPER_EXCESS_PCT:g}% in every condition",
+            f"largest {worst['excess_pct']:.1f}% ({cond(worst)}); "
+            f"{sum(r['excess_pct'] <= LARGEST_PAPER_EXCESS_PCT for r in online)} of {n} within", 
+            worst["excess_pct"] <= LARGEST_PAPER_EXCESS_PCT)
+        counted = [(res, *runs_in_optimum_valley(res, paper)) for res in results if res.montecarlo.complete_runs]
+        inside, total = sum(c[1] for c in counted), sum(c[2] for c in counted)
+        outside = [f"{cond_label(res)}: {t - i}" for res, i, t in counted if i < t]
+        add("no online run ending outside the optimum's valley",
+            f"{inside} of {total} runs inside" + (f" (outside: {', '.join(outside)})" if outside else ""),
+            inside == total)
+    for ch in changes:
+        final = ch.stats.get("windows", {}).get("final", {})
+        if ch.name in SPEED_CHANGE_EXCESS_PCT and "excess_pct" in final:
+            limit = SPEED_CHANGE_EXCESS_PCT[ch.name]
+            add(f"Table 3 {ch.name} ({ch.omegas[0]:g} -> {ch.omegas[1]:g} deg/s): final excess at most {limit:g}%",
+                f"{final['excess_pct']:.1f}%", final["excess_pct"] <= limit)
+    return rows
+
+
+def cond_label(res: ConditionResult) -> str:
+    return f"{res.paper.slope_deg:+g}/{res.paper.omega_deg_s:g}/{res.paper.k_gnd_kn_m:g}"
+
+
 def write_report(out: Path, scale: Scale, results: list[ConditionResult], changes: list[SpeedChangeResult],
                  sweeps: dict, *, wall_s: float, command: str, report: Path | None = None,
                  paper: PaperConditions) -> Path:
@@ -343,6 +451,12 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         if sweep.minima:
             lines.append(f"- minima of the sweep at slope {key[0]:+g}, omega {key[1]:g}, K_gnd {key[2]:g}: "
                          + "; ".join(f"{m['cost']:.4f} at ({m[R]:g} deg, {m[P]:g}e5 Pa)" for m in sweep.minima[:4]))
+    counted = agreement(results, changes, paper)
+    if counted:
+        lines += ["", "## Agreement with the paper, counted", "",
+                  "Conditions as slope (deg) / omega (deg/s) / K_gnd (kN/m); locations as (r deg, P_td 1e5 Pa).", "",
+                  "| target | measured | met |", "| --- | --- | --- |"]
+        lines += [f"| {row['target']} | {row['measured']} | {'yes' if row['met'] else 'no'} |" for row in counted]
     notes = disagreements(t2, t3)
     lines += ["", "## Where our simulation disagrees with the paper", ""]
     lines += [f"- {n}" for n in notes] or ["- no departure beyond the thresholds (15 % in optimum CoT, 2 deg, 1e5 Pa)."]

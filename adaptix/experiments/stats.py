@@ -79,6 +79,25 @@ def local_minima(values: np.ndarray) -> list[tuple[int, ...]]:
     return [tuple(int(k) for k in found[j]) for j in order]
 
 
+def descend(values: np.ndarray, start: tuple[int, ...]) -> tuple[int, ...]:
+    """The grid point that steepest descent from ``start`` ends at: each move goes to the
+    lowest of the (3^n - 1) neighbours while it is lower, NaN points never entered. Two
+    points lie in one valley of the grid when they descend to the same local minimum."""
+    v = np.asarray(values, dtype=float)
+    here = tuple(int(i) for i in start)
+    while True:
+        best, best_value = here, v[here] if np.isfinite(v[here]) else np.inf
+        for offset in np.ndindex(*(3,) * v.ndim):
+            nb = tuple(h + o - 1 for h, o in zip(here, offset))
+            if nb == here or any(i < 0 or i >= n for i, n in zip(nb, v.shape)):
+                continue
+            if np.isfinite(v[nb]) and v[nb] < best_value:
+                best, best_value = nb, v[nb]
+        if best == here:
+            return here
+        here = best
+
+
 def stack_runs(runs: Sequence[Sequence[float]]) -> np.ndarray:
     """Runs of equal length as a runs x blocks array."""
     lengths = {len(r) for r in runs}

@@ -67,7 +67,7 @@ from pathlib import Path
 import numpy as np
 
 from adaptix.config import RunConfig
-from adaptix.experiments.paper import TABLE2, Table2Row, lowest_pressure_1e5pa
+from adaptix.experiments.paper import FIGURE3_MINIMA, FORWARD_SPEEDS_M_S, TABLE2, Table2Row, lowest_pressure_1e5pa
 from adaptix.experiments.reproduce import condition_config
 from adaptix.experiments.runner import ExperimentContext, run_sweep
 from adaptix.experiments.sweep import GridAxis, SweepResult
@@ -79,10 +79,8 @@ R, P = "stride_angle", "touchdown_pressure"
 #: every link of the four legs (uped.urdf), for the stage-3 leg mass factor
 LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
 
-#: Figure 3: (r deg, P_td 1e5 Pa, CoT) of the three local minima at 105 deg/s, flat, 100 kN/m.
-FIGURE3_MINIMA = ((15.0, 2.5, 0.2513), (20.75, 2.5, 0.2593), (16.5, 6.25, 0.3269))
-#: Sec. 4.1.3: forward speed (m/s) at each hip speed (deg/s), flat 100 kN/m.
-SPEEDS = {70.0: 0.30, 105.0: 0.44, 140.0: 0.65}
+#: Figure 3's three minima and Sec. 4.1.3's forward speeds, as the core's paper module holds them
+SPEEDS = FORWARD_SPEEDS_M_S
 
 
 @dataclass(frozen=True)

@@ -77,3 +77,58 @@ def test_benchmarks_come_from_plugins(capsys):
     assert {"adapter", "uped"} <= set(default_registry().names("benchmarks"))
     assert main(["bench", "nope"]) == 2
     assert "unknown benchmark(s) ['nope']; choose from adapter, solo12, uped" in capsys.readouterr().out
+
+
+def _two_valley_condition(final_points):
+    """Table 2's flat 105 deg/s condition with a synthetic sweep (valleys at (15, 2.5) and (17, 6)) and
+    online runs whose last blocks sit at ``final_points``."""
+    import numpy as np
+
+    from adaptix.experiments.montecarlo import MonteCarloResult
+    from adaptix.experiments.reproduce import ConditionResult
+    from adaptix.experiments.sweep import GridAxis, SweepResult
+
+    r_axis, p_axis = GridAxis("stride_angle", tuple(np.arange(10.0, 21.0))), GridAxis(
+        "touchdown_pressure", tuple(np.arange(2.0, 7.5, 0.5)))
+    points = []
+    for r in r_axis.values:
+        for p in p_axis.values:
+            cost = min(0.25 + 0.01 * (r - 15) ** 2 + 0.05 * (p - 2.5) ** 2, 0.33 + 0.01 * (r - 17) ** 2 + 0.05 * (p - 6) ** 2)
+            points.append({"point": {"stride_angle": r, "touchdown_pressure": p}, "mean_cost": cost, "invalid_blocks": 0})
+    sweep = SweepResult([r_axis, p_axis], points)
+    config = RunConfig(blocks=9)
+    runs = {f"run{i}": {"costs": [0.3] * 6 + [0.255] * 3,
+                        "values": {"stride_angle": [12.0] * 6 + [r] * 3, "touchdown_pressure": [4.0] * 6 + [p] * 3}}
+            for i, (r, p) in enumerate(final_points)}
+    mc = MonteCarloResult(config, runs)
+    optimum = sweep.optimum["cost"]
+    return ConditionResult(TABLE2[4], sweep, mc, mc.statistics({"final": optimum}))
+
+
+def test_agreement_counts_the_targets_and_the_runs_outside_the_optimum_valley():
+    from adaptix.experiments.reproduce import agreement, paper_conditions
+
+    result = _two_valley_condition([(15.2, 2.6), (14.0, 3.0), (16.8, 5.9)])
+    rows = {row["target"].split(",")[0]: row for row in agreement([result], [], paper_conditions("uped"))}
+    assert result.optimum["cost"] == 0.25 and (result.optimum["stride_angle"], result.optimum["touchdown_pressure"]) == (15, 2.5)
+    assert rows["optimum CoT within 15% of the paper's"]["met"]  # 0.25 against 0.2513
+    assert rows["optimum within 2 deg and 1e5 Pa of the paper's"]["measured"] == "1 of 1"
+    fig3 = rows["Figure 3's three local minima each matched by one of ours within the tolerances"]
+    assert not fig3["met"] and "(20.75, 2.5): none" in fig3["measured"] and "(16.5, 6.25): ours at (17, 6)" in fig3["measured"]
+    assert rows["online steady-state excess at most the paper's"]["met"]  # 2.0% against 2.7%
+    valley = rows["no online run ending outside the optimum's valley"]
+    assert not valley["met"] and valley["measured"] == "2 of 3 runs inside (outside: +0/105/100: 1)"
+    inside = _two_valley_condition([(15.0, 2.5), (13.0, 4.0)])
+    rows = {row["target"]: row for row in agreement([inside], [], paper_conditions("uped"))}
+    assert rows["no online run ending outside the optimum's valley"]["met"]
+
+
+def test_descend_follows_the_steepest_neighbour_to_a_local_minimum():
+    import numpy as np
+
+    from adaptix.experiments.stats import descend
+
+    v = np.array([[3.0, 2.0, 5.0, 1.5], [4.0, 1.0, 6.0, 0.5], [np.nan, 2.5, 7.0, 2.0]])
+    assert descend(v, (0, 0)) == (1, 1) and descend(v, (2, 1)) == (1, 1)
+    assert descend(v, (0, 2)) == (1, 3)  # the lower of its neighbours, (1, 3) at 0.5 against (1, 1) at 1.0
+    assert descend(v, (1, 3)) == (1, 3)
