@@ -32,6 +32,9 @@ def add_parser(sub) -> None:
     p.add_argument("--duration", type=float, help="override the scale's simulated seconds per grid point")
     p.add_argument("--conditions", type=int, nargs="*", help="rows of Table 2 to run (0-9; default all)")
     p.add_argument("--no-speed-changes", action="store_true", help="skip Table 3")
+    p.add_argument("--sweeps-only", action="store_true",
+                   help="the grid sweeps alone (optima, Figures 3-4), no online runs: what a model is fitted to "
+                   "without seeing the online results it is validated on; a later run with --resume reuses them")
     p.add_argument("--seed", type=int, help="base seed")
     p.add_argument("--report", type=Path, help="where the Markdown report goes (default: OUT/report.md); "
                    "figures and CSV tables stay in OUT")
@@ -70,7 +73,8 @@ def main(args) -> int:
     try:
         with experiment_context(args) as ctx:
             report = reproduce(ctx, base, scale, out, conditions=args.conditions,
-                               speed_changes=not args.no_speed_changes, command=command,
+                               speed_changes=not (args.no_speed_changes or args.sweeps_only),
+                               online=not args.sweeps_only, command=command,
                                report=args.report)
     except (StoreError, ConfigError) as exc:
         err.print(f"adaptix reproduce: {exc}", markup=False, style="red")

@@ -117,10 +117,11 @@ class SpeedChangeResult:
 
 def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
               conditions: list[int] | None = None, speed_changes: bool = True, command: str = "",
-              report: Path | None = None, paper: PaperConditions | None = None) -> Path:
+              report: Path | None = None, paper: PaperConditions | None = None, online: bool = True) -> Path:
     """Run the reproduction and write the report (default ``out/report.md``; figures
     and CSV tables always in ``out``). ``paper``: how the conditions map onto the
-    plant (default: what the plant's plugin provides)."""
+    plant (default: what the plant's plugin provides). ``online=False``: the sweeps
+    alone (stored under the same names, so a later full run resumes them)."""
     paper = paper or paper_conditions(base.plant)
     start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
@@ -135,6 +136,9 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
                           label=f"sweep {row.key}")
         sweeps[(row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m)] = sweep
         optimum = sweep.optimum["cost"] if sweep.optimum else None
+        if not online:
+            results.append(ConditionResult(row, sweep, MonteCarloResult(cfg, {})))
+            continue
         mc = run_montecarlo(ctx, cfg, scale.runs, name=f"reproduce-{scale.name}-mc-{row.key}",
                             optima={"final": optimum} if optimum else None, label=f"online {row.key}")
         results.append(ConditionResult(row, sweep, mc, mc.statistics({"final": optimum} if optimum else None)))
@@ -384,9 +388,10 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         figures.append(("Figure 4: optimum values vs speed and ground stiffness", "figure4_optima.png"))
         series = {f"{w:g} deg/s": flat[w].montecarlo.costs() for w in sorted(flat) if flat[w].montecarlo.complete_runs}
         optima = {f"{w:g} deg/s": flat[w].optimum["cost"] for w in sorted(flat)}
-        cost_bands(series, out / "figure5_cost.png", optima=optima,
-                   title="Figure 5: mean CoT of the online runs, flat 100 kN/m, +-1 std")
-        figures.append(("Figure 5", "figure5_cost.png"))
+        if series:
+            cost_bands(series, out / "figure5_cost.png", optima=optima,
+                       title="Figure 5: mean CoT of the online runs, flat 100 kN/m, +-1 std")
+            figures.append(("Figure 5", "figure5_cost.png"))
     for ch in changes:
         if not ch.montecarlo.complete_runs:
             continue

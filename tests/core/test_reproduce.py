@@ -132,3 +132,24 @@ def test_descend_follows_the_steepest_neighbour_to_a_local_minimum():
     assert descend(v, (0, 0)) == (1, 1) and descend(v, (2, 1)) == (1, 1)
     assert descend(v, (0, 2)) == (1, 3)  # the lower of its neighbours, (1, 3) at 0.5 against (1, 1) at 1.0
     assert descend(v, (1, 3)) == (1, 3)
+
+
+def test_sweeps_only_runs_no_online_run_and_a_later_full_run_resumes_its_sweep(tmp_path):
+    scale = Scale("tiny", runs=1, blocks=3, change_blocks=4, r_step_deg=7.5, p_step_1e5pa=8.0, duration_s=2.0)
+    with RunStore(tmp_path / "s.db") as store:
+        executor = make_executor("serial")
+        try:
+            report = reproduce(ExperimentContext(store, executor), RunConfig(), scale, tmp_path / "out",
+                               conditions=[4], speed_changes=False, online=False)
+            assert sorted(e["kind"] for e in store.list_experiments()) == ["sweep"]
+            text = report.read_text()
+            assert "| +0 | 105 | 100 |" in text and "figure5" not in text
+            assert "online steady-state excess" not in text  # nothing counted that was not run
+            sweep_id = store.list_experiments()[0]["id"]
+            reproduce(ExperimentContext(store, executor, resume=True), RunConfig(), scale, tmp_path / "out",
+                      conditions=[4], speed_changes=False)
+        finally:
+            executor.shutdown()
+        experiments = store.list_experiments()
+    assert sorted(e["kind"] for e in experiments) == ["montecarlo", "sweep"]  # the sweep was reused
+    assert [e["id"] for e in experiments if e["kind"] == "sweep"] == [sweep_id]
