@@ -164,9 +164,10 @@ def candidate_settings(theta: Sequence[float], unknowns: Sequence[Unknown] = UNK
     return {**STRUCTURE, **settings}
 
 
-def condition_axes(row: Table2Row) -> list[GridAxis]:
-    """The reduced grid around the paper's optimum of one condition (working units)."""
-    rs = (row.opt_r_deg - 2.5, row.opt_r_deg, row.opt_r_deg + 2.5)
+def condition_axes(row: Table2Row, r_offsets_deg: Sequence[float] = (-2.5, 0.0, 2.5)) -> list[GridAxis]:
+    """The reduced grid around the paper's optimum of one condition (working units): stride angles at
+    ``r_offsets_deg`` from the paper's."""
+    rs = tuple(row.opt_r_deg + d for d in r_offsets_deg)
     lowest = lowest_pressure_1e5pa(row.omega_deg_s)
     ps = tuple(sorted({lowest, row.opt_p_1e5pa, row.opt_p_1e5pa + 1.5, 6.0}))
     return [GridAxis(R, rs, "deg"), GridAxis(P, ps, "1e5 Pa")]
@@ -215,6 +216,8 @@ class Stage:
     figure3_axes: list[GridAxis]
     shape_terms: bool
     cliff: str = "mean"  # the cliff term over the grid's neighbour pairs: "mean" (stage 2) or "largest"
+    r_offsets_deg: tuple[float, ...] = (-2.5, 0.0, 2.5)  # the reduced grids' stride angles about the paper's
+    uphill_levels: bool = True  # whether the +6 deg rows' optimum CoT is in the objective (their locations always)
 
 
 #: Stage 3 (docs/uped.md, "Stage 3"): one more unknown, the legs' mass, and the largest cliff in the objective.
@@ -233,9 +236,19 @@ STAGE2_BEST = {("piston", "area_m2"): 0.00030094, ("piston", "chamber_length_m")
                ("mass_scale", "trunk"): 0.819569}
 STAGE3_START = {**STAGE2_BEST, ("mass_scale_legs", "legs"): 1.0}
 
+#: Stage 4 (docs/uped.md, "Stage 4"): stage 1's eight and the two mass factors, from stage 1's best (the
+#: shipped robot); the uphill levels, out of this structure's reach ("Why no variant of this structure
+#: climbs like the paper's robot"), leave the objective, and the reduced grids reach 4 deg below the
+#: paper's stride angle in 2 deg steps (stages 1-3: +-2.5 deg, which cannot say "within 2 deg", and
+#: most of their minima sat on the low edge).
+UNKNOWNS_STAGE4 = UNKNOWNS + (UNKNOWNS_STAGE2[-1], UNKNOWNS_STAGE3[-1])
+STAGE4_START = {**STAGE1_BEST, ("mass_scale", "trunk"): 1.0, ("mass_scale_legs", "legs"): 1.0}
+
 STAGES = {1: Stage(1, UNKNOWNS, PRIOR, FIGURE3_AXES, False),
           2: Stage(2, UNKNOWNS_STAGE2, STAGE2_START, FIGURE3_SHAPE_AXES, True),
-          3: Stage(3, UNKNOWNS_STAGE3, STAGE3_START, FIGURE3_SHAPE_AXES, True, cliff="largest")}
+          3: Stage(3, UNKNOWNS_STAGE3, STAGE3_START, FIGURE3_SHAPE_AXES, True, cliff="largest"),
+          4: Stage(4, UNKNOWNS_STAGE4, STAGE4_START, FIGURE3_SHAPE_AXES, True, cliff="largest",
+                   r_offsets_deg=(-4.0, -2.0, 0.0, 2.0), uphill_levels=False)}
 
 
 def shape_terms(sweep: SweepResult, cliff: str = "mean") -> dict:
@@ -312,7 +325,8 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
     conditions, terms = [], []
     flat105 = None
     for row in rows:
-        sweep = run_sweep(ctx, _config(row, settings, seed), condition_axes(row), duration_s=duration_s,
+        sweep = run_sweep(ctx, _config(row, settings, seed), condition_axes(row, stage.r_offsets_deg),
+                          duration_s=duration_s,
                           name=f"{name}-{row.key}", label=row.key)
         best = _grid_minimum(sweep)
         at_paper = _point(sweep, row.opt_r_deg, row.opt_p_1e5pa)
@@ -321,8 +335,8 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
         if best is None:
             entry["terms"] = [25.0, 25.0, 25.0]
         else:
-            entry["terms"] = [((best["cost"] / row.opt_cost - 1) / 0.15) ** 2, ((best[R] - row.opt_r_deg) / 2.0) ** 2,
-                              ((best[P] - row.opt_p_1e5pa) / 1.0) ** 2]
+            level = ((best["cost"] / row.opt_cost - 1) / 0.15) ** 2 if stage.uphill_levels or row.slope_deg <= 0 else 0.0
+            entry["terms"] = [level, ((best[R] - row.opt_r_deg) / 2.0) ** 2, ((best[P] - row.opt_p_1e5pa) / 1.0) ** 2]
         conditions.append(entry)
         terms.append(sum(entry["terms"]))
         if (row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m) == (0, 105, 100):
@@ -395,6 +409,8 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
                         minimum_slack=MINIMUM_SLACK, cliff_free=CLIFF_FREE)
     if stage > 2:
         identity.update(cliff=setup.cliff)
+    if stage > 3:
+        identity.update(r_offsets_deg=list(setup.r_offsets_deg), uphill_levels=setup.uphill_levels)
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes
     tag = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:8]
     exp_id, resumed = ctx.store.open_experiment("identify", f"uped-{tag}", identity, seed, resume=True)
@@ -426,6 +442,7 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
 
 def targets(best: dict) -> list[str]:
     """Section 3's targets that the identification's reduced grids can measure, met or not."""
+    offsets = STAGES[best.get("stage", 1)].r_offsets_deg
     conds = [c for c in best["conditions"]]
     models = [c["model"] for c in conds]
     level = sum(1 for c, m in zip(conds, models) if m and abs(m["cost"] / c["paper"]["cost"] - 1) <= 0.15)
@@ -449,8 +466,9 @@ def targets(best: dict) -> list[str]:
     if all(a and b for a, b in soft):
         ok = sum(1 for a, b in soft if a[P] >= b[P])
         lines.append(f"- P_opt on 20 kN/m at least that on 100 kN/m: {ok} of 3 hip speeds")
-    lines.append("- on the identification's reduced grids (2.5 deg x 0.5-1.5e5 Pa around the paper's optima, "
-                 "one counted block per point), not the medium scale of `adaptix reproduce`")
+    lines.append("- on the identification's reduced grids (r at " + ", ".join(f"{d:+g}" for d in offsets)
+                 + " deg and P_td 0.5-1.5e5 Pa apart around the paper's optima, one counted block per point), "
+                 "not the medium scale of `adaptix reproduce`")
     return lines
 
 
@@ -510,7 +528,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--stage", type=int, choices=sorted(STAGES), default=max(STAGES),
                         help="1: the eight constants from the values chosen before (done, shipped); 2: eleven, from "
                         "stage 1's best, with Figure 3's shape in the objective; 3: twelve (the legs' mass), from "
-                        "stage 2's best, with the largest cliff in the objective (docs/uped.md)")
+                        "stage 2's best, with the largest cliff in the objective; 4: stage 1's eight and the two mass factors from "
+                        "stage 1's best, without the uphill levels, on reduced grids reaching 4 deg below the paper's r "
+                        "(docs/uped.md)")
     parser.add_argument("--duration", type=float, default=2.0, help="counted simulated seconds per grid point")
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")
     parser.add_argument("--out", type=Path, default=None, help="also write the report (Markdown) and best (JSON) here")

@@ -177,3 +177,23 @@ def test_a_report_of_a_missing_store_says_so_and_creates_nothing(tmp_path):
     with pytest.raises(SystemExit, match="no run store at"):
         identify.main(["--report", "--store", str(missing)])
     assert not missing.exists()
+
+
+def test_stage4_leaves_the_uphill_levels_out_and_reaches_4_deg_below_the_papers_stride_angle(monkeypatch):
+    stage = identify.STAGES[4]
+    theta = identify._theta(stage.start, stage.unknowns)
+    settings = candidate_settings(theta, stage.unknowns)
+    assert settings["description_overrides"]["piston"]["area_m2"] == pytest.approx(0.000244083)  # from the shipped robot
+    assert len(settings["mass_scale"]) == 13 and list(settings["mass_scale"].values()) == pytest.approx([1.0] * 13)
+    fake, calls = _fake_sweep(paper_like=True)
+    monkeypatch.setattr(identify, "run_sweep", fake)
+    m = identify.measure(None, theta, stage=stage)
+    axes = [c for c in calls if not c[0].endswith("figure3")]
+    assert len(axes) == 10
+    by_slope = {c["condition"]: c["terms"] for c in m["conditions"]}
+    # the fake bowl is 10% above the paper everywhere: level terms (0.1 / 0.15)^2, except uphill
+    for row in TABLE2:
+        level = by_slope[row.key][0]
+        assert level == (0.0 if row.slope_deg > 0 else pytest.approx((0.1 / 0.15) ** 2))
+    assert identify.condition_axes(TABLE2[4], stage.r_offsets_deg)[0].values == (11.0, 13.0, 15.0, 17.0)
+    assert "-4, -2, +0, +2 deg" in identify.report(m)
