@@ -164,12 +164,17 @@ def candidate_settings(theta: Sequence[float], unknowns: Sequence[Unknown] = UNK
     return {**STRUCTURE, **settings}
 
 
-def condition_axes(row: Table2Row, r_offsets_deg: Sequence[float] = (-2.5, 0.0, 2.5)) -> list[GridAxis]:
+def condition_axes(row: Table2Row, r_offsets_deg: Sequence[float] = (-2.5, 0.0, 2.5),
+                   p_offsets_1e5pa: Sequence[float] | None = None) -> list[GridAxis]:
     """The reduced grid around the paper's optimum of one condition (working units): stride angles at
-    ``r_offsets_deg`` from the paper's."""
+    ``r_offsets_deg`` from the paper's; touchdown pressures at ``p_offsets_1e5pa`` from the paper's (none
+    below the lowest of Sec. 4.1.2), or (stages 1-3) the lowest, the paper's, 1.5e5 Pa above it and 6e5 Pa."""
     rs = tuple(row.opt_r_deg + d for d in r_offsets_deg)
     lowest = lowest_pressure_1e5pa(row.omega_deg_s)
-    ps = tuple(sorted({lowest, row.opt_p_1e5pa, row.opt_p_1e5pa + 1.5, 6.0}))
+    if p_offsets_1e5pa is None:
+        ps = tuple(sorted({lowest, row.opt_p_1e5pa, row.opt_p_1e5pa + 1.5, 6.0}))
+    else:
+        ps = tuple(sorted({max(row.opt_p_1e5pa + d, lowest) for d in p_offsets_1e5pa}))
     return [GridAxis(R, rs, "deg"), GridAxis(P, ps, "1e5 Pa")]
 
 
@@ -217,6 +222,7 @@ class Stage:
     shape_terms: bool
     cliff: str = "mean"  # the cliff term over the grid's neighbour pairs: "mean" (stage 2) or "largest"
     r_offsets_deg: tuple[float, ...] = (-2.5, 0.0, 2.5)  # the reduced grids' stride angles about the paper's
+    p_offsets_1e5pa: tuple[float, ...] | None = None  # and touchdown pressures (None: stages 1-3's four)
     uphill_levels: bool = True  # whether the +6 deg rows' optimum CoT is in the objective (their locations always)
 
 
@@ -238,9 +244,11 @@ STAGE3_START = {**STAGE2_BEST, ("mass_scale_legs", "legs"): 1.0}
 
 #: Stage 4 (docs/uped.md, "Stage 4"): stage 1's eight and the two mass factors, from stage 1's best (the
 #: shipped robot); the uphill levels, out of this structure's reach ("Why no variant of this structure
-#: climbs like the paper's robot"), leave the objective, and the reduced grids reach 4 deg below the
-#: paper's stride angle in 2 deg steps (stages 1-3: +-2.5 deg, which cannot say "within 2 deg", and
-#: most of their minima sat on the low edge).
+#: climbs like the paper's robot"), leave the objective, and the reduced grids are the target's window
+#: itself, r within 2 deg of the paper's in 1 deg steps and P_td within 1e5 Pa in 0.5e5 Pa steps: stages
+#: 1-3's coarser grids missed the model's minima between their points (the shipped robot's 105 deg/s
+#: flat minimum, 0.2070 at (14, 3.5) on the medium grid, lies between them, and the reduced grid's lowest
+#: point was 9% dearer), so the fit saw levels and locations that the medium scale does not.
 UNKNOWNS_STAGE4 = UNKNOWNS + (UNKNOWNS_STAGE2[-1], UNKNOWNS_STAGE3[-1])
 STAGE4_START = {**STAGE1_BEST, ("mass_scale", "trunk"): 1.0, ("mass_scale_legs", "legs"): 1.0}
 
@@ -248,7 +256,8 @@ STAGES = {1: Stage(1, UNKNOWNS, PRIOR, FIGURE3_AXES, False),
           2: Stage(2, UNKNOWNS_STAGE2, STAGE2_START, FIGURE3_SHAPE_AXES, True),
           3: Stage(3, UNKNOWNS_STAGE3, STAGE3_START, FIGURE3_SHAPE_AXES, True, cliff="largest"),
           4: Stage(4, UNKNOWNS_STAGE4, STAGE4_START, FIGURE3_SHAPE_AXES, True, cliff="largest",
-                   r_offsets_deg=(-4.0, -2.0, 0.0, 2.0), uphill_levels=False)}
+                   r_offsets_deg=(-2.0, -1.0, 0.0, 1.0, 2.0), p_offsets_1e5pa=(-1.0, -0.5, 0.0, 0.5, 1.0),
+                   uphill_levels=False)}
 
 
 def shape_terms(sweep: SweepResult, cliff: str = "mean") -> dict:
@@ -325,7 +334,8 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
     conditions, terms = [], []
     flat105 = None
     for row in rows:
-        sweep = run_sweep(ctx, _config(row, settings, seed), condition_axes(row, stage.r_offsets_deg),
+        sweep = run_sweep(ctx, _config(row, settings, seed),
+                          condition_axes(row, stage.r_offsets_deg, stage.p_offsets_1e5pa),
                           duration_s=duration_s,
                           name=f"{name}-{row.key}", label=row.key)
         best = _grid_minimum(sweep)
@@ -410,7 +420,8 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
     if stage > 2:
         identity.update(cliff=setup.cliff)
     if stage > 3:
-        identity.update(r_offsets_deg=list(setup.r_offsets_deg), uphill_levels=setup.uphill_levels)
+        identity.update(r_offsets_deg=list(setup.r_offsets_deg), uphill_levels=setup.uphill_levels,
+                        p_offsets_1e5pa=list(setup.p_offsets_1e5pa or ()))
     # one experiment per set-up: a changed set of unknowns or structure starts its own, the same one resumes
     tag = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:8]
     exp_id, resumed = ctx.store.open_experiment("identify", f"uped-{tag}", identity, seed, resume=True)
@@ -442,7 +453,10 @@ def identify(ctx: ExperimentContext, *, generations: int, popsize: int, sigma: f
 
 def targets(best: dict) -> list[str]:
     """Section 3's targets that the identification's reduced grids can measure, met or not."""
-    offsets = STAGES[best.get("stage", 1)].r_offsets_deg
+    stage = STAGES[best.get("stage", 1)]
+    offsets = stage.r_offsets_deg
+    pressures = ("at " + ", ".join(f"{d:+g}" for d in stage.p_offsets_1e5pa) + "e5 Pa") if stage.p_offsets_1e5pa \
+        else "0.5-1.5e5 Pa apart"
     conds = [c for c in best["conditions"]]
     models = [c["model"] for c in conds]
     level = sum(1 for c, m in zip(conds, models) if m and abs(m["cost"] / c["paper"]["cost"] - 1) <= 0.15)
@@ -467,7 +481,7 @@ def targets(best: dict) -> list[str]:
         ok = sum(1 for a, b in soft if a[P] >= b[P])
         lines.append(f"- P_opt on 20 kN/m at least that on 100 kN/m: {ok} of 3 hip speeds")
     lines.append("- on the identification's reduced grids (r at " + ", ".join(f"{d:+g}" for d in offsets)
-                 + " deg and P_td 0.5-1.5e5 Pa apart around the paper's optima, one counted block per point), "
+                 + f" deg and P_td {pressures} around the paper's optima, one counted block per point), "
                  "not the medium scale of `adaptix reproduce`")
     return lines
 
@@ -529,7 +543,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="1: the eight constants from the values chosen before (done, shipped); 2: eleven, from "
                         "stage 1's best, with Figure 3's shape in the objective; 3: twelve (the legs' mass), from "
                         "stage 2's best, with the largest cliff in the objective; 4: stage 1's eight and the two mass factors from "
-                        "stage 1's best, without the uphill levels, on reduced grids reaching 4 deg below the paper's r "
+                        "stage 1's best, without the uphill levels, on reduced grids that are the targets' windows "
                         "(docs/uped.md)")
     parser.add_argument("--duration", type=float, default=2.0, help="counted simulated seconds per grid point")
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")

@@ -179,7 +179,7 @@ def test_a_report_of_a_missing_store_says_so_and_creates_nothing(tmp_path):
     assert not missing.exists()
 
 
-def test_stage4_leaves_the_uphill_levels_out_and_reaches_4_deg_below_the_papers_stride_angle(monkeypatch):
+def test_stage4_leaves_the_uphill_levels_out_and_sweeps_the_targets_window(monkeypatch):
     stage = identify.STAGES[4]
     theta = identify._theta(stage.start, stage.unknowns)
     settings = candidate_settings(theta, stage.unknowns)
@@ -195,5 +195,8 @@ def test_stage4_leaves_the_uphill_levels_out_and_reaches_4_deg_below_the_papers_
     for row in TABLE2:
         level = by_slope[row.key][0]
         assert level == (0.0 if row.slope_deg > 0 else pytest.approx((0.1 / 0.15) ** 2))
-    assert identify.condition_axes(TABLE2[4], stage.r_offsets_deg)[0].values == (11.0, 13.0, 15.0, 17.0)
-    assert "-4, -2, +0, +2 deg" in identify.report(m)
+    r_axis, p_axis = identify.condition_axes(TABLE2[4], stage.r_offsets_deg, stage.p_offsets_1e5pa)
+    assert r_axis.values == (13.0, 14.0, 15.0, 16.0, 17.0)
+    assert p_axis.values == (2.0, 2.5, 3.0, 3.5)  # 1.5e5 Pa is below the lowest pressure of 105 deg/s
+    assert identify.condition_axes(TABLE2[1], stage.r_offsets_deg, stage.p_offsets_1e5pa)[1].values == (2.5, 2.75, 3.25, 3.75)
+    assert "-2, -1, +0, +1, +2 deg and P_td at -1, -0.5, +0, +0.5, +1e5 Pa" in identify.report(m)
