@@ -331,6 +331,9 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
     stage = stage or STAGES[1]
     settings = candidate_settings(theta, stage.unknowns)
     name = _candidate_name(theta)
+    if stage.p_offsets_1e5pa is not None:  # stage 4 on: the grid in the sweeps' names, so another grid is another sweep
+        grid = json.dumps([list(stage.r_offsets_deg), list(stage.p_offsets_1e5pa)])
+        name += "-g" + hashlib.sha256(grid.encode()).hexdigest()[:6]
     conditions, terms = [], []
     flat105 = None
     for row in rows:
