@@ -36,7 +36,7 @@ Objective (explicit; smaller is better, 1 per term where a target of section 3 i
     where (r_min, P_min) is the grid's lowest valid point; a condition with no valid point
     scores 25 in each of its terms.
 
-Stage 2 (``--stage 2``, the default since stage 1 was adopted)
+Stage 2 (``--stage 2``)
     Eleven unknowns (``UNKNOWNS_STAGE2``: stage 1's eight, the lead per inverse gauge pressure,
     the piston rod's cross-section, so that the rod-side annulus follows the bore, and a trunk
     mass factor), from stage 1's best. Its Figure 3 sweep is a 5 x 6 grid through the three
@@ -45,6 +45,15 @@ Stage 2 (``--stage 2``, the default since stage 1 was adopted)
     Figure 3 does not show, ((jump - 0.25) / 0.25)^2 per neighbouring pair whose relative jump
     exceeds 0.25 (mean over pairs). Stage 1 compared the CoT at the three points only, and its
     best still has the soft/rigid cliff at ~4e5 Pa.
+
+Stage 3 (``--stage 3``)
+    Stage 2's unknowns and the legs' mass factor, from stage 2's best; the cliff term counts the
+    largest jump alone.
+
+Stage 4 (``--stage 4``, the default)
+    Stage 1's eight and the two mass factors, from the shipped robot (stage 1's best); the reduced
+    grids are the targets' windows (r within 2 deg in 1 deg steps, P_td within 1e5 Pa in 0.5e5 Pa
+    steps), and the uphill rows' levels leave J (their locations stay): docs/uped.md, "Stage 4".
 
 Optimiser
     CMA-ES (the ``cma`` package) in coordinates scaled to [0, 1] over each unknown's range
