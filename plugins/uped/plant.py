@@ -34,8 +34,9 @@ import numpy as np
 
 from adaptix.dart_world import physics_substeps, skeleton_world
 from adaptix.parameters import ParameterSpace, ParameterSpec
-from adaptix.plant import Gait, Plant
-from adaptix.records import BlockRecord, MotorConstants
+from adaptix.plant import Gait
+from adaptix.records import MotorConstants
+from adaptix.simulated import SimulatedPlant
 
 from . import kernel, recording
 from .blocks import block_extras
@@ -46,7 +47,7 @@ from .settings import LEGS, UPedSettings, robot_parameters
 from .valves import VALVE_CLOSED, recharge_lead_time_s, valve_schedule
 
 
-class UPedPlant(Plant):
+class UPedPlant(SimulatedPlant):
     """The simulated UPed: walks blocks of strides continuously and records Eq. 5's signals."""
 
     Settings = UPedSettings
@@ -122,60 +123,33 @@ class UPedPlant(Plant):
         if self._fallen:  # run_block reports it as an invalid block
             self._fallen = f"fell while standing after reset: {self._fallen}"
 
-    def run_block(self, gait: Gait | None, values_si: Mapping[str, float], n_strides: int = 5) -> BlockRecord:
-        if gait is None:
-            raise ValueError("UPedPlant needs a gait")
-        gait.fit(self.legs)
-        if n_strides < 1:
-            raise ValueError("n_strides must be at least 1")
+    # -- a block (adaptix.simulated.SimulatedPlant.run_block walks it) ---------------------
+    def motor_constants(self) -> MotorConstants:
         motor = self.description.motor
-        constants = MotorConstants(motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
-        mass = self.model.total_mass_kg
-        if self._fallen:
-            return BlockRecord(valid=False, invalid_reason=f"robot is down ({self._fallen}); reset it",
-                               motor=constants, total_mass_kg=mass)
-        self._apply_plant_values(values_si)
-        ts = self.controller_period_s
-        period = gait.stride_period_s(values_si)
-        if self._needs_warmup and self.settings.warmup_strides:
-            n_warm = int(round(self.settings.warmup_strides * period / ts))
-            targets, velocities, swing = self._gait_samples(gait, values_si, n_warm)
-            # ramp the stride in over the first stride so the robot starts walking from standing
-            ramp = np.minimum(np.arange(n_warm) * ts / period, 1.0)[:, None]
-            self._walk(targets * ramp, velocities * ramp, self._valve_schedule(swing), record=False)
-            if self._fallen:
-                return self._invalid(constants, mass, f"fell during warm-up: {self._fallen}")
-        self._needs_warmup = False
+        return MotorConstants(motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
 
-        n = int(round(n_strides * period / ts))
+    def forward_position_m(self) -> float:
+        return float(self.skeleton.getPosition(0))
+
+    def _start_block(self, gait: Gait, values_si: Mapping[str, float]) -> None:
+        gait.fit(self.legs)
+        self._apply_plant_values(values_si)
+
+    def _walk_warmup(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, ramp: np.ndarray,
+                     block: None) -> None:
+        targets, velocities, swing = self._gait_samples(gait, values_si, n_samples)
+        self._walk(targets * ramp, velocities * ramp, self._valve_schedule(swing), record=False)
+
+    def _walk_counted(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, block: None):
         self._max_compression = 0.0
-        targets, velocities, swing = self._gait_samples(gait, values_si, n)
-        t0 = self.time_s
-        x0 = float(self.skeleton.getPosition(0))
-        current, hip_velocity, in_contact, pitch, normal_force, compression = (
-            np.array(a) for a in self._walk(targets, velocities, self._valve_schedule(swing), record=True)
-        )
-        if self._fallen:
-            return self._invalid(constants, mass, self._fallen)
-        in_contact = in_contact.astype(bool)
-        x1 = float(self.skeleton.getPosition(0))
-        # along-path distance on the mean slope
-        distance = (x1 - x0) / math.cos(self.settings.to_si()["slope_rad"])
-        noise = float(self._noise_rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std > 0 else 0.0
-        return BlockRecord.uniformly_sampled(
-            start_time_s=t0,
-            sample_period_s=ts,
-            motor_current_a=current,
-            joint_velocity_rad_s=hip_velocity,
-            forward_distance_m=distance,
-            stride_period_s=period,
-            n_strides=n_strides,
-            total_mass_kg=mass,
-            motor=constants,
-            valid=True,
-            cost_noise=noise,
-            extras=block_extras(swing, in_contact, pitch, normal_force, compression, period, self._max_compression),
-        )
+        targets, velocities, swing = self._gait_samples(gait, values_si, n_samples)
+        return swing, [np.array(a) for a in self._walk(targets, velocities, self._valve_schedule(swing), record=True)]
+
+    def _block_signals(self, walked, stride_period_s: float):
+        swing, (current, hip_velocity, in_contact, pitch, normal_force, compression) = walked
+        extras = block_extras(swing, in_contact.astype(bool), pitch, normal_force, compression, stride_period_s,
+                              self._max_compression)
+        return current, hip_velocity, extras
 
     def start_recording(self, fps: float = 30.0) -> None:
         recording.start(self, fps)  # recording.py: side-view frames for adaptix animate
@@ -244,9 +218,6 @@ class UPedPlant(Plant):
         return valve_schedule(swing, self.settings, lead)
 
     # -- the loop ----------------------------------------------------------------------
-    def _invalid(self, constants: MotorConstants, mass: float, reason: str) -> BlockRecord:
-        return BlockRecord(valid=False, invalid_reason=reason, motor=constants, total_mass_kg=mass)
-
     def _kernel_parameters(self) -> np.ndarray:
         """The scalar figures of kernel.step, in its P_* slots (SI)."""
         ctl = self.description.controller

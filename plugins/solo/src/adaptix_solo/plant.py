@@ -42,8 +42,9 @@ from pydantic import Field, field_validator
 from adaptix.dart_world import physics_substeps, skeleton_world
 from adaptix.ground import GroundSettings
 from adaptix.parameters import ParameterSpec
-from adaptix.plant import Gait, LegLayout, Plant
-from adaptix.records import BlockRecord, MotorConstants
+from adaptix.plant import Gait, LegLayout
+from adaptix.records import MotorConstants
+from adaptix.simulated import SimulatedPlant
 
 from . import kernel
 from .description import SOLO12_ACTUATOR, ActuatorConstants
@@ -110,7 +111,7 @@ def swing_progress(swing: np.ndarray, period_samples: int) -> tuple[np.ndarray, 
     return progress[period_samples:-period_samples], length[period_samples:-period_samples]
 
 
-class Solo12Plant(Plant):
+class Solo12Plant(SimulatedPlant):
     """The simulated Solo-12: walks blocks of strides continuously and records Eq. 5's signals."""
 
     Settings = Solo12Settings
@@ -200,77 +201,55 @@ class Solo12Plant(Plant):
         if self._fallen:
             self._fallen = f"fell while standing after reset: {self._fallen}"
 
-    def run_block(self, gait: Gait | None, values_si: Mapping[str, float], n_strides: int = 5) -> BlockRecord:
-        if gait is None:
-            raise ValueError("Solo12Plant needs a gait")
-        if n_strides < 1:
-            raise ValueError("n_strides must be at least 1")
-        constants = MotorConstants(self.actuator.resistance_ohm, self.actuator.torque_constant_nm_per_a,
-                                   self.actuator.gear_ratio)
-        mass = self.model.total_mass_kg
-        if self._fallen:
-            return BlockRecord(valid=False, invalid_reason=f"robot is down ({self._fallen}); reset it",
-                               motor=constants, total_mass_kg=mass)
-        ts = self.controller_period_s
-        period = gait.stride_period_s(values_si)
-        kp, kd = self._gains(values_si)
-        if self._needs_warmup and self.settings.warmup_strides:
-            n_warm = int(round(self.settings.warmup_strides * period / ts))
-            targets, velocities, _, sweep, sweep_velocity = self.joint_targets(gait, values_si, n_warm)
-            # ramp the gait in over the first stride so the robot starts walking from standing
-            pose = self._stance_pose(values_si["knee_rest_angle"])
-            ramp = np.minimum(np.arange(n_warm) * ts / period, 1.0)[:, None]
-            self._walk(pose + (targets - pose) * ramp, velocities * ramp, kp, kd, False, sweep * ramp,
-                       sweep_velocity * ramp)
-            if self._fallen:
-                return self._invalid(constants, mass, f"fell during warm-up: {self._fallen}")
-        self._needs_warmup = False
+    # -- a block (adaptix.simulated.SimulatedPlant.run_block walks it) ---------------------
+    def motor_constants(self) -> MotorConstants:
+        return MotorConstants(self.actuator.resistance_ohm, self.actuator.torque_constant_nm_per_a,
+                              self.actuator.gear_ratio)
 
-        n = int(round(n_strides * period / ts))
-        targets, velocities, swing, sweep, sweep_velocity = self.joint_targets(gait, values_si, n)
-        t0 = self.time_s
-        x0 = float(self.skeleton.getPositions()[3])
-        rec = self._walk(targets, velocities, kp, kd, True, sweep, sweep_velocity)
-        if self._fallen:
-            return self._invalid(constants, mass, self._fallen)
-        x1 = float(self.skeleton.getPositions()[3])
-        distance = (x1 - x0) / math.cos(math.radians(self.settings.slope_deg))
-        duration = n * ts
+    def forward_position_m(self) -> float:
+        return float(self.skeleton.getPositions()[3])
+
+    def _start_block(self, gait: Gait, values_si: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        return self._gains(values_si)
+
+    def _walk_warmup(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, ramp: np.ndarray,
+                     block: tuple[np.ndarray, np.ndarray]) -> None:
+        targets, velocities, _, sweep, sweep_velocity = self.joint_targets(gait, values_si, n_samples)
+        pose = self._stance_pose(values_si["knee_rest_angle"])
+        self._walk(pose + (targets - pose) * ramp, velocities * ramp, *block, False, sweep * ramp,
+                   sweep_velocity * ramp)
+
+    def _walk_counted(self, gait: Gait, values_si: Mapping[str, float], n_samples: int,
+                      block: tuple[np.ndarray, np.ndarray]):
+        targets, velocities, swing, sweep, sweep_velocity = self.joint_targets(gait, values_si, n_samples)
+        return swing, self._walk(targets, velocities, *block, True, sweep, sweep_velocity)
+
+    def _not_walking(self, distance_m: float, duration_s: float) -> str:
         slowest = self.settings.min_forward_velocity_m_s
-        if slowest is not None and distance / duration < slowest:
-            self._fallen = (f"did not walk: {distance / duration:.3f} m/s, below min_forward_velocity_m_s = "
-                            f"{self.settings.min_forward_velocity_m_s} m/s")
-            return self._invalid(constants, mass, self._fallen)
+        if slowest is not None and distance_m / duration_s < slowest:
+            return (f"did not walk: {distance_m / duration_s:.3f} m/s, below min_forward_velocity_m_s = "
+                    f"{slowest} m/s")
+        return ""
+
+    def _block_signals(self, walked, stride_period_s: float):
+        swing, rec = walked
         normal = rec[:, kernel.R_NORMAL:kernel.R_NORMAL + 4]
         contact = normal > 0.0
         q = rec[:, kernel.R_Q:kernel.R_Q + N_DOFS]
         tilt = np.degrees(np.arccos(np.clip(_base_z_axis(q)[:, 2], -1.0, 1.0)))
         swing_samples = int(swing.sum())
-        noise = float(self._noise_rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std > 0 else 0.0
         current = rec[:, kernel.R_AMPS:kernel.R_AMPS + 12]
-        return BlockRecord.uniformly_sampled(
-            start_time_s=t0,
-            sample_period_s=ts,
-            motor_current_a=current,
-            joint_velocity_rad_s=rec[:, kernel.R_JOINTV:kernel.R_JOINTV + 12],
-            forward_distance_m=distance,
-            stride_period_s=period,
-            n_strides=n_strides,
-            total_mass_kg=mass,
-            motor=constants,
-            valid=True,
-            cost_noise=noise,
-            extras={
-                "stride_period_s": period,
-                "tilt_max_deg": float(tilt.max()),
-                "lateral_drift_m": float(q[-1, 4] - q[0, 4]),
-                "heading_change_deg": float(np.degrees(_heading(q[-1]) - _heading(q[0]))),
-                "trunk_height_mean_m": float(np.mean(q[:, 5] - self.ground.height_m(q[:, 3]))),  # above the ground
-                "swing_contact_share": float((swing & contact).sum()) / swing_samples if swing_samples else float("nan"),
-                "stance_contact_share": float((~swing & contact).sum()) / max(int((~swing).sum()), 1),
-                "current_limited_share": float(np.mean(np.abs(current) >= self._current_limit_a - 1e-9)),
-            },
-        )
+        extras = {
+            "stride_period_s": stride_period_s,
+            "tilt_max_deg": float(tilt.max()),
+            "lateral_drift_m": float(q[-1, 4] - q[0, 4]),
+            "heading_change_deg": float(np.degrees(_heading(q[-1]) - _heading(q[0]))),
+            "trunk_height_mean_m": float(np.mean(q[:, 5] - self.ground.height_m(q[:, 3]))),  # above the ground
+            "swing_contact_share": float((swing & contact).sum()) / swing_samples if swing_samples else float("nan"),
+            "stance_contact_share": float((~swing & contact).sum()) / max(int((~swing).sum()), 1),
+            "current_limited_share": float(np.mean(np.abs(current) >= self._current_limit_a - 1e-9)),
+        }
+        return current, rec[:, kernel.R_JOINTV:kernel.R_JOINTV + 12], extras
 
     # -- recording for animation -----------------------------------------------------------
     def start_recording(self, fps: float) -> None:
@@ -392,9 +371,6 @@ class Solo12Plant(Plant):
         return targets, velocities, swing, sweep, sweep_velocity
 
     # -- the loop ----------------------------------------------------------------------
-    def _invalid(self, constants: MotorConstants, mass: float, reason: str) -> BlockRecord:
-        return BlockRecord(valid=False, invalid_reason=reason, motor=constants, total_mass_kg=mass)
-
     def _walk(self, targets: np.ndarray, target_velocities: np.ndarray, kp: np.ndarray, kd: np.ndarray,
               record: bool, sweep: np.ndarray | None = None, sweep_velocity: np.ndarray | None = None) -> np.ndarray:
         """Walk len(targets) control periods; return the recorded rows (kernel.R_* columns)."""
