@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-
 from ..config import RunConfig
 from ..loop import steady_state_window
 from ..runio import atomic_write_text, package_versions
@@ -226,6 +225,25 @@ def _csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+#: how near counts as agreeing with the paper (issue 9 section 3): optimum CoT within 15 %, its
+#: location within 2 deg and 1e5 Pa; the online runs at most the paper's excess, never over its 8.7 %
+COST_TOLERANCE_PCT = 15.0
+R_TOLERANCE_DEG = 2.0
+P_TOLERANCE_1E5PA = 1.0
+LARGEST_PAPER_EXCESS_PCT = max(row.excess_pct for row in TABLE2)
+
+
+def condition_label(slope_deg: float, omega_deg_s: float, k_gnd_kn_m: float) -> str:
+    """A condition in short, slope (deg) / omega (deg/s) / K_gnd (kN/m), e.g. "+6/105/100"."""
+    return f"{slope_deg:+g}/{omega_deg_s:g}/{k_gnd_kn_m:g}"
+
+
+def main_condition(results: list[ConditionResult]) -> ConditionResult | None:
+    """Figure 3's condition (flat, 105 deg/s, 100 kN/m) among ``results``, if it was run."""
+    return next((r for r in results if (r.paper.slope_deg, r.paper.omega_deg_s, r.paper.k_gnd_kn_m) == (0, 105, 100)),
+                None)
+
+
 def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
     """Plain statements of where our numbers depart from the paper's."""
     notes = []
@@ -233,15 +251,15 @@ def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
         cond = f"slope {r['slope_deg']:+g} deg, omega {r['omega_deg_s']:g} deg/s, K_gnd {r['k_gnd_kn_m']:g} kN/m"
         if math.isfinite(r["opt_cost"]):
             rel = (r["opt_cost"] - r["paper_opt_cost"]) / r["paper_opt_cost"] * 100
-            if abs(rel) > 15:
+            if abs(rel) > COST_TOLERANCE_PCT:
                 notes.append(f"{cond}: our optimum CoT {r['opt_cost']:.4f} is {rel:+.0f} % from the paper's "
                              f"{r['paper_opt_cost']:.4f}.")
-            if abs(r["opt_r_deg"] - r["paper_opt_r_deg"]) > 2.0:
+            if abs(r["opt_r_deg"] - r["paper_opt_r_deg"]) > R_TOLERANCE_DEG:
                 notes.append(f"{cond}: our optimal stride angle {r['opt_r_deg']:g} deg differs from the paper's "
-                             f"{r['paper_opt_r_deg']:g} deg by more than 2 deg.")
-            if abs(r["opt_p_1e5pa"] - r["paper_opt_p_1e5pa"]) > 1.0:
+                             f"{r['paper_opt_r_deg']:g} deg by more than {R_TOLERANCE_DEG:g} deg.")
+            if abs(r["opt_p_1e5pa"] - r["paper_opt_p_1e5pa"]) > P_TOLERANCE_1E5PA:
                 notes.append(f"{cond}: our optimal touchdown pressure {r['opt_p_1e5pa']:g}e5 Pa differs from the "
-                             f"paper's {r['paper_opt_p_1e5pa']:g}e5 Pa by more than 1e5 Pa.")
+                             f"paper's {r['paper_opt_p_1e5pa']:g}e5 Pa by more than {P_TOLERANCE_1E5PA:g}e5 Pa.")
         if math.isfinite(r["excess_pct"]) and r["excess_pct"] > max(10.0, 2 * r["paper_excess_pct"]):
             notes.append(f"{cond}: the online runs end {r['excess_pct']:.1f} % above our optimum "
                          f"(the paper: {r['paper_excess_pct']:.1f} %).")
@@ -253,15 +271,7 @@ def disagreements(t2: list[dict], t3: list[dict]) -> list[str]:
     return notes
 
 
-#: how near counts as agreeing with the paper (issue 9 section 3): optimum CoT within 15 %, its
-#: location within 2 deg and 1e5 Pa; the online runs at most the paper's excess, never over its 8.7 %
-COST_TOLERANCE = 0.15
-R_TOLERANCE_DEG = 2.0
-P_TOLERANCE_1E5PA = 1.0
-LARGEST_PAPER_EXCESS_PCT = max(row.excess_pct for row in TABLE2)
-
-
-def runs_in_optimum_valley(result: ConditionResult, paper: PaperConditions) -> tuple[int, int]:
+def runs_in_optimum_valley(result: ConditionResult) -> tuple[int, int]:
     """(runs, of all complete runs) whose steady state (mean parameters over the last window)
     lies in the sweep optimum's valley: the nearest grid point descends (stats.descend) to the
     grid's optimum, not to another local minimum."""
@@ -292,21 +302,20 @@ def agreement(results: list[ConditionResult], changes: list[SpeedChangeResult], 
         rows.append({"target": target, "measured": measured, "met": met})
 
     def cond(r):
-        return f"{r['slope_deg']:+g}/{r['omega_deg_s']:g}/{r['k_gnd_kn_m']:g}"
+        return condition_label(r["slope_deg"], r["omega_deg_s"], r["k_gnd_kn_m"])
 
     if t2:
         n, need = len(t2), math.ceil(0.8 * len(t2))
         rel = {cond(r): (r["opt_cost"] / r["paper_opt_cost"] - 1) * 100 for r in t2}
-        miss = [f"{k} {v:+.0f}%" for k, v in rel.items() if abs(v) > 100 * COST_TOLERANCE]
-        add(f"optimum CoT within {100 * COST_TOLERANCE:g}% of the paper's, >= {need} of {n}",
+        miss = [f"{k} {v:+.0f}%" for k, v in rel.items() if abs(v) > COST_TOLERANCE_PCT]
+        add(f"optimum CoT within {COST_TOLERANCE_PCT:g}% of the paper's, >= {need} of {n}",
             f"{n - len(miss)} of {n}" + (f" (misses: {', '.join(miss)})" if miss else ""), n - len(miss) >= need)
         near = [r for r in t2 if abs(r["opt_r_deg"] - r["paper_opt_r_deg"]) <= R_TOLERANCE_DEG
                 and abs(r["opt_p_1e5pa"] - r["paper_opt_p_1e5pa"]) <= P_TOLERANCE_1E5PA]
         far = [f"{cond(r)} ({r['opt_r_deg']:g}, {r['opt_p_1e5pa']:g})" for r in t2 if r not in near]
         add(f"optimum within {R_TOLERANCE_DEG:g} deg and {P_TOLERANCE_1E5PA:g}e5 Pa of the paper's, >= {need} of {n}",
             f"{len(near)} of {n}" + (f" (misses: {', '.join(far)})" if far else ""), len(near) >= need)
-    main = next((r for r in results if (r.paper.slope_deg, r.paper.omega_deg_s, r.paper.k_gnd_kn_m) == (0, 105, 100)),
-                None)
+    main = main_condition(results)
     if main is not None and main.sweep.minima:
         found = []
         for r_deg, p_1e5pa, _ in FIGURE3_MINIMA:
@@ -337,11 +346,12 @@ def agreement(results: list[ConditionResult], changes: list[SpeedChangeResult], 
         worst = max(online, key=lambda r: r["excess_pct"])
         add(f"online excess at most {LARGEST_PAPER_EXCESS_PCT:g}% in every condition",
             f"largest {worst['excess_pct']:.1f}% ({cond(worst)}); "
-            f"{sum(r['excess_pct'] <= LARGEST_PAPER_EXCESS_PCT for r in online)} of {n} within", 
+            f"{sum(r['excess_pct'] <= LARGEST_PAPER_EXCESS_PCT for r in online)} of {n} within",
             worst["excess_pct"] <= LARGEST_PAPER_EXCESS_PCT)
-        counted = [(res, *runs_in_optimum_valley(res, paper)) for res in results if res.montecarlo.complete_runs]
+        counted = [(res, *runs_in_optimum_valley(res)) for res in results if res.montecarlo.complete_runs]
         inside, total = sum(c[1] for c in counted), sum(c[2] for c in counted)
-        outside = [f"{cond_label(res)}: {t - i}" for res, i, t in counted if i < t]
+        outside = [f"{condition_label(res.paper.slope_deg, res.paper.omega_deg_s, res.paper.k_gnd_kn_m)}: {t - i}"
+                   for res, i, t in counted if i < t]
         add("no online run ending outside the optimum's valley",
             f"{inside} of {total} runs inside" + (f" (outside: {', '.join(outside)})" if outside else ""),
             inside == total)
@@ -352,10 +362,6 @@ def agreement(results: list[ConditionResult], changes: list[SpeedChangeResult], 
             add(f"Table 3 {ch.name} ({ch.omegas[0]:g} -> {ch.omegas[1]:g} deg/s): final excess at most {limit:g}%",
                 f"{final['excess_pct']:.1f}%", final["excess_pct"] <= limit)
     return rows
-
-
-def cond_label(res: ConditionResult) -> str:
-    return f"{res.paper.slope_deg:+g}/{res.paper.omega_deg_s:g}/{res.paper.k_gnd_kn_m:g}"
 
 
 def write_report(out: Path, scale: Scale, results: list[ConditionResult], changes: list[SpeedChangeResult],
@@ -375,8 +381,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
     if t3:
         atomic_write_text(out / "table3.csv", _csv(t3))
     figures = []
-    main = next((r for r in results if (r.paper.slope_deg, r.paper.omega_deg_s, r.paper.k_gnd_kn_m) == (0, 105, 100)),
-                None)
+    main = main_condition(results)
     if main is not None:
         trajectories = [{R: r["values"][R], P: r["values"][P]} for r in main.montecarlo.complete_runs[:10]]
         heatmap(main.sweep, out / "figure3_heatmap.png", trajectories=trajectories,
@@ -464,7 +469,8 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         lines += [f"| {row['target']} | {row['measured']} | {'yes' if row['met'] else 'no'} |" for row in counted]
     notes = disagreements(t2, t3)
     lines += ["", "## Where our simulation disagrees with the paper", ""]
-    lines += [f"- {n}" for n in notes] or ["- no departure beyond the thresholds (15 % in optimum CoT, 2 deg, 1e5 Pa)."]
+    lines += [f"- {n}" for n in notes] or [f"- no departure beyond the thresholds ({COST_TOLERANCE_PCT:g} % in optimum CoT, "
+                                            f"{R_TOLERANCE_DEG:g} deg, {P_TOLERANCE_1E5PA:g}e5 Pa)."]
     explained = f"; {paper.model_notes} explains the model choices behind the differences" if paper.model_notes else ""
     lines += ["", f"The thresholds above are this report's{explained}. Nothing was tuned to make these numbers "
               "look like the paper's.", ""]

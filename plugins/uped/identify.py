@@ -88,9 +88,6 @@ R, P = "stride_angle", "touchdown_pressure"
 #: every link of the four legs (uped.urdf), for the stage-3 leg mass factor
 LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
 
-#: Figure 3's three minima and Sec. 4.1.3's forward speeds, as the core's paper module holds them
-SPEEDS = FORWARD_SPEEDS_M_S
-
 
 @dataclass(frozen=True)
 class Unknown:
@@ -376,8 +373,8 @@ def measure(ctx: ExperimentContext, theta: Sequence[float], *, seed: int = 1, du
                             "term": 25.0 if cost is None else ((cost / cot - 1) / 0.15) ** 2})
     speeds = []
     for entry, row in zip(conditions, rows):
-        if row.slope_deg == 0 and row.k_gnd_kn_m == 100 and row.omega_deg_s in SPEEDS:
-            v, target = entry["velocity_at_paper_optimum"], SPEEDS[row.omega_deg_s]
+        if row.slope_deg == 0 and row.k_gnd_kn_m == 100 and row.omega_deg_s in FORWARD_SPEEDS_M_S:
+            v, target = entry["velocity_at_paper_optimum"], FORWARD_SPEEDS_M_S[row.omega_deg_s]
             speeds.append({"omega_deg_s": row.omega_deg_s, "paper": target, "model": v,
                            "term": 25.0 if v is None else ((v / target - 1) / 0.10) ** 2})
     objective = float(np.mean(terms))
