@@ -9,13 +9,13 @@ def add_parser(sub) -> None:
     from .common import add_execution_options, add_run_options
 
     p = sub.add_parser(
-        "compare", help="several adapters, same seeds and noise: blocks to 5 %, regret, steady state, recovery",
+        "compare", help="several adapters, same seeds and noise: blocks to 5 %%, regret, steady state, recovery",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Run every adapter K times on one plant with the same seeds, so run k of every adapter "
         "sees the same noise (common random numbers). Reports per adapter, as median and IQR over runs: "
-        "blocks until the mean noiseless cost of the next 10 blocks is within 5 % of the optimum, the "
+        "blocks until the mean noiseless cost of the next 10 blocks is within 5 %% of the optimum, the "
         "cumulative regret (sum of noiseless cost minus optimum), the steady-state excess (last 100 "
-        "blocks), the share of runs reaching 5 %, the blocks to recover after a --change, and the "
+        "blocks), the share of runs reaching 5 %%, the blocks to recover after a --change, and the "
         "adapter's ask/tell time. Writes compare.md, compare.csv and cost.png.",
         epilog="examples:\n"
         "  adaptix compare --plant landscape --adapters tracking-spsa,sgd-tanh,spsa,cma --runs 20\n"
@@ -66,7 +66,7 @@ def main(args) -> int:
     from ..landscape_suite import SUITE_OPTIMA
     from ..runio import atomic_write_text, write_json
     from ..store import RunStore, StoreError
-    from .common import err, experiment_context, out_dir, run_overrides
+    from .common import err, experiment_context, out_dir, run_overrides, store_path
 
     adapters = [a.strip() for a in args.adapters.split(",") if a.strip()]
     try:
@@ -87,6 +87,7 @@ def main(args) -> int:
         err.print(f"[red]adaptix compare:[/] {exc}")
         return 2
     change = min((s.block for s in config.schedule), default=None)
+    args.store = store_path(args)  # --store, else $ADAPTIX_STORE, else the default store
     optimum = args.optimum
     if optimum is None:
         with RunStore(args.store) as store:
