@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -198,11 +199,48 @@ class Setup:
         self.plant.close()
 
 
-def _build(kind: str, name: str, factory, settings: Mapping, where: str):
+def _accepted_settings(factory) -> list[str] | None:
+    """The setting names a plugin factory accepts, where it declares them (a ``Settings`` or
+    ``Options`` pydantic model on the class); None when it does not say."""
+    for attribute in ("Settings", "Options"):
+        model = getattr(factory, attribute, None)
+        if isinstance(model, type) and hasattr(model, "model_fields"):
+            return sorted(model.model_fields)
+    return None
+
+
+def _takes_no_settings(factory) -> bool:
+    """True for a factory whose signature has no parameter at all (``__init__(self)``): a plugin of
+    the first release's kind, which is built with no argument rather than with an empty mapping."""
     try:
-        return factory(dict(settings))
+        parameters = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):  # a builtin or C callable: assume the documented contract
+        return False
+    return not any(p.kind is not p.KEYWORD_ONLY for p in parameters)
+
+
+def _build(kind: str, name: str, factory, settings: Mapping, where: str, registry: Registry):
+    """``factory(settings)``, with every way a plugin cannot take the config's settings turned into a
+    one-line ConfigError that names the plugin, its distribution, what it was given and what it accepts."""
+    entry = registry.get(f"{kind}s", name)
+    who = f"{kind} {name!r} (plugin {entry.plugin!r}, {entry.distribution})"
+    accepted = _accepted_settings(factory)
+    accepts = ("" if accepted is None else
+               f"; it accepts: {', '.join(accepted)}" if accepted else "; it accepts no settings")
+    given = ", ".join(sorted(settings)) or "no settings"
+    if _takes_no_settings(factory):
+        if settings:
+            raise ConfigError(f"{who} takes no settings, but {where} gives {given}")
+        factory_call = factory
+    else:
+        def factory_call():
+            return factory(dict(settings))
+    try:
+        return factory_call()
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, where)) from None
+        raise ConfigError(f"{format_validation_error(exc, where)}\n  {who}{accepts}") from None
+    except TypeError as exc:  # a factory whose signature does not match what adaptix calls it with
+        raise ConfigError(f"{who} cannot be built from {where} (given: {given}{accepts}): {exc}") from None
     except (OSError, ValueError) as exc:
         # a plugin that cannot be built from these settings (a missing or malformed data file, say):
         # report it as a config error rather than a traceback
@@ -220,7 +258,7 @@ def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapte
     except UnknownNameError as exc:
         raise ConfigError(str(exc)) from None
 
-    plant = _build("plant", config.plant, plant_factory, config.plant_settings, "plant_settings")
+    plant = _build("plant", config.plant, plant_factory, config.plant_settings, "plant_settings", registry)
     try:
         gait = None
         if plant.requires_gait:
@@ -232,7 +270,7 @@ def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapte
                 gait_factory = registry.factory("gaits", config.gait)
             except UnknownNameError as exc:
                 raise ConfigError(str(exc)) from None
-            gait = _build("gait", config.gait, gait_factory, config.gait_settings, "gait_settings")
+            gait = _build("gait", config.gait, gait_factory, config.gait_settings, "gait_settings", registry)
         elif config.gait_settings:
             raise ConfigError(f"gait_settings given but plant {config.plant!r} uses no gait")
 
@@ -242,7 +280,7 @@ def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapte
             metric_factory = registry.factory("metrics", metric_name)
         except UnknownNameError as exc:
             raise ConfigError(str(exc)) from None
-        metric = _build("metric", metric_name, metric_factory, config.metric_options, "metric_options")
+        metric = _build("metric", metric_name, metric_factory, config.metric_options, "metric_options", registry)
 
         declared: list[ParameterSpec] = (gait.parameters() if gait else []) + plant.parameters()
         specs: dict[str, ParameterSpec] = {}
