@@ -2,7 +2,7 @@
 benchmarks and paper reproductions.
 
 Order of loading (as tox does it): the built-in plugin first, then the entry
-points of the plugins shipped with adaptix (``uped``, ``gaits``), then every
+points of the plugins shipped with adaptix (``uped``, ``gaits``, ``solo``), then every
 other module of the ``adaptix`` entry-point group in name order. A name that
 two plugins register goes to the one loaded first, so a shipped plugin always
 wins over a third party's; the other stays reachable as ``PLUGIN:NAME`` and
@@ -31,9 +31,9 @@ KINDS = ("plants", "gaits", "metrics", "adapters", "benchmarks", "reproductions"
 #: Modules registered before any entry point, exactly as a third party registers.
 BUILTIN_PLUGINS = ("adaptix.builtin",)
 
-#: The distributions whose entry points are the shipped plugins: adaptix itself and the plugin
-#: distributions of this repository that ``pip install -e .`` installs with it (plugins/solo).
-SHIPPED_DISTRIBUTIONS = ("adaptix", "adaptix-solo")
+#: The distributions whose entry points are the shipped plugins: adaptix itself, whose packages
+#: include every in-tree plugin (uped, gaits, solo).
+SHIPPED_DISTRIBUTIONS = ("adaptix",)
 
 #: Set (to anything but "" or "0") to make every plugin problem an error; ``adaptix --strict`` sets it.
 STRICT_ENV = "ADAPTIX_STRICT_PLUGINS"
@@ -171,7 +171,7 @@ def _distribution_name(dist: md.Distribution | None) -> str:
 
 
 def _is_shipped(ep: md.EntryPoint) -> bool:
-    # names compare as PEP 503 normalises them (adaptix_solo == adaptix-solo)
+    # names compare as PEP 503 normalises them (a_b == a-b)
     return _distribution_name(ep.dist).lower().replace("_", "-").replace(".", "-") in SHIPPED_DISTRIBUTIONS
 
 

@@ -30,11 +30,11 @@ def initial_values(plant, gait):
     return values
 
 
-def test_registered_through_the_entry_point_group_of_its_own_distribution():
+def test_registered_through_the_entry_point_group_of_the_adaptix_distribution():
     entry = default_registry().get("plants", "solo12")
-    assert entry.distribution.startswith("adaptix-solo")
+    assert entry.distribution.startswith("adaptix ")
     assert entry.plugin == "solo"
-    assert default_registry().get("benchmarks", "solo12").distribution.startswith("adaptix-solo")
+    assert default_registry().get("benchmarks", "solo12").distribution.startswith("adaptix ")
 
 
 def test_parameters_have_units_and_bounds(plant):
