@@ -87,7 +87,9 @@ def _report_plugin_problems(strict: bool) -> None:
     if strict:
         os.environ[STRICT_ENV] = "1"
         default_registry.cache_clear()
-        default_registry()  # raises PluginError on the first command, whatever it is
+    # built before every command, so that a broken plugin is named on every command (and, with
+    # --strict, raises PluginError on the first one, whatever it is)
+    default_registry()
 
 
 def _leave_strict() -> None:

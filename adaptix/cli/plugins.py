@@ -183,7 +183,7 @@ def main(args) -> int:
     described = [describe(e) for e in entries if e.kind in DESCRIBED and (e.kind != "metrics" or args.name)]
     if args.markdown:
         sys.stdout.write(markdown(described))
-        return 0
+        return _problems_status(registry)
     console = Console(file=sys.stdout, width=120, highlight=False)
     table = Table(title="adaptix plugins")
     for col in ("kind", "name", "plugin", "distribution"):
@@ -195,4 +195,14 @@ def main(args) -> int:
                   "*: adapted by default.")
     for d in described:
         print_described(console, d)
-    return 0
+    return _problems_status(registry)
+
+
+def _problems_status(registry) -> int:
+    """Exit status 1 while any plugin has a problem: the warnings went to stderr, and a CI script
+    that checks its plugins with ``adaptix plugins`` must not pass over a misspelled hook."""
+    if not registry.problems:
+        return 0
+    print(f"adaptix plugins: {len(registry.problems)} plugin problem(s), named in the warnings above",
+          file=sys.stderr)
+    return 1

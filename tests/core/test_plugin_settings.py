@@ -34,8 +34,8 @@ def adaptix_metrics():
 
 @pytest.fixture
 def registry(tmp_path, monkeypatch):
-    fake_distribution(tmp_path, monkeypatch, "adaptix-test-settings", {"rms_plugin": NO_SETTINGS_METRIC},
-                      {"rms": "rms_plugin"}, dist="rmsmetric")
+    fake_distribution(tmp_path, monkeypatch, "adaptix-test-settings", {"rms_metric_plugin": NO_SETTINGS_METRIC},
+                      {"rms": "rms_metric_plugin"}, dist="rmsmetric")
     return build_registry(entry_point_group="adaptix-test-settings")
 
 
@@ -75,3 +75,4 @@ def test_the_cli_refuses_it_in_one_line_with_exit_2(registry, monkeypatch, tmp_p
     assert code == 2, err
     assert "Traceback" not in err
     assert "takes no settings, but metric_options gives window" in err
+

@@ -161,10 +161,14 @@ def test_cli_warns_about_a_disabled_plugin_and_strict_refuses(tmp_path, monkeypa
     from adaptix.cli import main
 
     fake_distribution(tmp_path, monkeypatch, "adaptix", {"typo_plugin": TYPO}, {"typo": "typo_plugin"})
-    assert main(["plugins"]) == 0
+    assert main(["plugins"]) == 1  # the command CI scripts call to check their plugins fails on a problem
     captured = capsys.readouterr()
     assert "adaptix: warning: plugin 'typo' (fakeplug 1.0) is disabled" in captured.err
-    assert "landscape" in captured.out
+    assert captured.err.rstrip().endswith("1 plugin problem(s), named in the warnings above")
+    assert "landscape" in captured.out  # the other plugins still listed
+    fresh_default_registry.cache_clear()  # a new command is a new process: its registry is built anew
+    assert main(["runs", "--store", str(tmp_path / "none.db")]) == 2  # no store: that command's own answer
+    assert "adaptix: warning: plugin 'typo' (fakeplug 1.0) is disabled" in capsys.readouterr().err
     fresh_default_registry.cache_clear()
     assert main(["run", "--plant", "typo-toy", "--blocks", "2", "--out", str(tmp_path / "r"), "-q"]) == 2
     assert "plant 'typo-toy' is unavailable: plugin 'typo'" in capsys.readouterr().err
