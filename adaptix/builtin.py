@@ -12,7 +12,8 @@ from .adapters.tracking import TrackingSPSA
 from .bench import bench_ask_tell
 from .hooks import hookimpl
 from .landscape import LandscapePlant
-from .landscape_suite import MovingLandscapePlant, RuggedLandscapePlant
+from .landscape_suite import (CliffLandscapePlant, CyclingLandscapePlant, DriftingLandscapePlant, MovingLandscapePlant,
+                              OutlierLandscapePlant, RuggedLandscapePlant, UnitsLandscapePlant, Valley8Plant, ValleyPlant)
 from .metrics import ElectricalCoT, ReportedCost
 
 
@@ -20,7 +21,10 @@ from .metrics import ElectricalCoT, ReportedCost
 def adaptix_plants():
     return {"landscape": LandscapePlant,
             # benchmark variants for adaptix compare (docs/adapters.md)
-            "landscape-rugged": RuggedLandscapePlant, "landscape-moving": MovingLandscapePlant}
+            "landscape-rugged": RuggedLandscapePlant, "landscape-moving": MovingLandscapePlant,
+            "landscape-drift": DriftingLandscapePlant, "landscape-sine": CyclingLandscapePlant,
+            "landscape-outliers": OutlierLandscapePlant, "landscape-units": UnitsLandscapePlant,
+            "landscape-cliff": CliffLandscapePlant, "valley-4": ValleyPlant, "valley-8": Valley8Plant}
 
 
 @hookimpl

@@ -87,11 +87,19 @@ class LandscapePlant(Plant):
             for value, r, p in FIGURE3_MINIMA
         )
 
+    def working_cost(self, working: Mapping[str, float], block: int) -> float:
+        """Noiseless cost of block ``block`` at the parameter values ``working`` (working units)."""
+        return self.cost(working["stride_angle"], working["touchdown_pressure"], block)
+
+    def measurement_noise(self) -> float:
+        """The measurement noise of one block's cost: one draw of the plant's generator."""
+        return float(self._rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std else 0.0
+
     def run_block(self, gait: Gait | None, values_si: Mapping[str, float], n_strides: int = 5) -> BlockRecord:
         working = self._space.from_si(values_si)  # the surface is written in the working units (deg, 1e5 Pa)
-        cost = self.cost(working["stride_angle"], working["touchdown_pressure"], self._block)
+        cost = self.working_cost(working, self._block)
         self._block += 1
-        noise = float(self._rng.normal(0.0, self.settings.cost_noise_std)) if self.settings.cost_noise_std else 0.0
+        noise = self.measurement_noise()
         duration = n_strides * self.settings.stride_period_s
         return BlockRecord(
             time_s=np.array([0.0]),
