@@ -27,7 +27,7 @@ from typing import Any, Literal
 
 from .protocol import RawFrame, frame_crc, pop_raw_frame
 
-Action = Literal["drop", "delay", "duplicate", "reorder", "corrupt", "rewrite", "cut", "freeze"]
+Action = Literal["drop", "delay", "duplicate", "reorder", "corrupt", "corrupt_length", "rewrite", "cut", "freeze"]
 Direction = Literal["to_target", "to_host"]
 
 
@@ -40,7 +40,10 @@ class FrameFault:
         action: ``drop`` (never forwarded), ``delay`` (held ``delay_s`` s, and
             everything behind it with it), ``duplicate`` (forwarded twice),
             ``reorder`` (forwarded after the next frame), ``corrupt`` (one
-            payload byte flipped, CRC left as sent), ``rewrite`` (payload
+            payload byte flipped, CRC left as sent), ``corrupt_length``
+            (the header's length halved, CRC left as sent: the receiver
+            takes a short payload that fails the CRC, and finds the rest of
+            it where the next header should be), ``rewrite`` (payload
             replaced by ``rewrite(payload_dict)`` with a correct CRC: a
             change the integrity check cannot see), ``cut`` (both connections
             closed instead of forwarding), ``freeze`` (nothing forwarded any
@@ -170,6 +173,8 @@ class FaultProxy:
             body = bytearray(frame.body)
             body[len(body) // 2] ^= 0x20
             out.append(RawFrame(frame.version, frame.number, frame.crc, bytes(body)).to_bytes())
+        elif fault.action == "corrupt_length":
+            out.append(frame.to_bytes(length=len(frame.body) // 2))
         elif fault.action == "rewrite":
             body = json.dumps(fault.rewrite(json.loads(frame.body)), separators=(",", ":")).encode()
             out.append(RawFrame(frame.version, frame.number, frame_crc(frame.number, body), body).to_bytes())

@@ -14,7 +14,10 @@ Safety rules, enforced here before anything reaches the link:
   block that overruns ``block_timeout_s``, malformed or corrupted frames, an
   error reported by the target, or applied values that differ from the
   commanded ones end the block as invalid with the reason, and the robot is
-  commanded to its safe state (motors to zero current, valves vented);
+  commanded to its safe state (motors to zero current, valves vented), and
+  the host reads on through the damaged stream until the target acknowledges
+  or ``safe_state_timeout_s`` passes: the record says "acknowledged" exactly
+  when the acknowledgement arrived;
 * on a real robot such a fault latches: the plant raises :class:`LinkFault`
   carrying the invalid block's record (so the loop records it and stops), and
   further blocks and resets are refused until an operator calls
@@ -155,6 +158,10 @@ class HardwareSettings(SafetyEnvelope):
             and from the host before the target stops by itself (s).
         block_timeout_s: longest block (s).
         command_timeout_s: longest wait for a command's acknowledgement (s).
+        safe_state_timeout_s: longest wait for the safe state's
+            acknowledgement after a fault (s); longer than a command's, since
+            the stream the fault damaged may still deliver frames held up
+            before it.
         connect_timeout_s: for connecting and the handshake (s).
         loopback: what the loopback server serves; unset, the robot's own
             simulation (:attr:`HardwareRobot.loopback`).
@@ -175,6 +182,9 @@ class HardwareSettings(SafetyEnvelope):
     )
     block_timeout_s: float = Field(default=120.0, gt=0, description="longest block (s)")
     command_timeout_s: float = Field(default=2.0, gt=0, description="longest wait for a command's acknowledgement (s)")
+    safe_state_timeout_s: float = Field(
+        default=5.0, gt=0, description="longest wait for the safe state's acknowledgement after a fault (s)"
+    )
     connect_timeout_s: float = Field(default=10.0, gt=0, description="for connecting and the handshake (s)")
     loopback: LoopbackSpec | None = Field(
         default=None, description="what the loopback link serves; unset: the robot's own simulation"
@@ -191,7 +201,7 @@ class HardwareSettings(SafetyEnvelope):
 
 
 #: Settings that do not touch the link: changing them keeps the connection.
-_ENVELOPE_FIELDS = frozenset(SafetyEnvelope.model_fields) | {"latch_faults"}
+_ENVELOPE_FIELDS = frozenset(SafetyEnvelope.model_fields) | {"latch_faults", "safe_state_timeout_s"}
 
 
 @dataclass(frozen=True)
@@ -419,7 +429,7 @@ class HardwarePlant(Plant):
         :class:`LinkFault` with that record when the fault latches."""
         sent, acknowledged, send_error = False, False, ""
         try:
-            acknowledged = self.link.command_safe_state(reason, self.settings.command_timeout_s)
+            acknowledged = self.link.command_safe_state(reason, self.settings.safe_state_timeout_s)
             sent = True
         except LinkError as exc:
             send_error = str(exc)
@@ -477,7 +487,7 @@ class HardwarePlant(Plant):
     def _robot_extras(self, data: BlockData, gait: Gait) -> dict[str, float]:
         """The robot's extras under :data:`ROBOT_EXTRA_PREFIX`; a name that would
         still shadow a record column or a parameter is refused."""
-        from adaptix.loop import BlockRow  # late: the loop imports the config, which builds plants
+        from adaptix.runs.loop import BlockRow  # late: the loop imports the config, which builds plants
 
         reserved = {f.name for f in dataclasses.fields(BlockRow)} | set(self._space(gait).names)
         extras = {}

@@ -99,9 +99,10 @@ class RealTimeLink(ABC):
 
     @abstractmethod
     def command_safe_state(self, reason: str, timeout_s: float) -> bool:
-        """Command motors to zero current and valves vented; True when the
-        target acknowledged within ``timeout_s`` (s). Raises ``LinkError`` when
-        the command could not even be sent."""
+        """Command motors to zero current and valves vented; True exactly when
+        the target's acknowledgement arrived within ``timeout_s`` (s), also
+        through a stream damaged by the fault that called for it. Raises
+        ``LinkError`` when the command could not even be sent."""
 
     @abstractmethod
     def reset(self, seed: int) -> None:
@@ -245,20 +246,41 @@ class TcpLink(RealTimeLink):
         self._await_ack(seq, "reset")
 
     def command_safe_state(self, reason: str, timeout_s: float) -> bool:
+        """The safe-state exchange: it tolerates the fault that called for it.
+
+        The command is sent, and sent again every ``heartbeat_period_s`` with
+        the same ``seq`` (the target acknowledges each; a lost command or a
+        lost acknowledgement costs one period), while the host reads on
+        through the stream resynchronising (:meth:`FrameChannel.recv`):
+        frames lost, repeated, reordered or corrupted before the
+        acknowledgement, and the late frames of the abandoned block, are
+        skipped. True when an ``ack`` of this ``seq`` arrives within
+        ``timeout_s`` (s); False at the timeout, when the connection closes
+        or when the target refuses the command.
+        """
+        channel = self._require()
         seq = next(self._seq)
-        self._require().send(SafeState(seq=seq, reason=reason))
-        try:
-            # Late block data or heartbeats of the abandoned block may still arrive: skip them.
-            self._await(
-                lambda m: isinstance(m, Ack) and m.seq == seq,
-                timeout_s,
-                "safe_state acknowledgement",
-                seq=seq,
-                skip=(BlockData, Heartbeat, Ack, Pong),
-            )
-        except LinkError:
-            return False
-        return True
+        command = SafeState(seq=seq, reason=reason)
+        channel.send(command)  # a LinkError here: the command could not even be sent
+        start = last_sent = time.monotonic()
+        sending = True
+        while (now := time.monotonic()) - start < timeout_s:
+            if sending and now - last_sent >= self.heartbeat_period_s:
+                try:
+                    channel.send(command)
+                except LinkError:
+                    sending = False  # the connection is gone; what it delivered may still be read
+                last_sent = now
+            wait = min(self.heartbeat_period_s - (now - last_sent), timeout_s - (now - start))
+            try:
+                message = channel.recv(max(wait, 0.0), resynchronise=True)
+            except LinkError:  # closed: no acknowledgement can come any more
+                return False
+            if isinstance(message, Ack) and message.seq == seq:
+                return True
+            if isinstance(message, ErrorMessage) and message.seq == seq:
+                return False  # the target refused the safe state itself
+        return False
 
     def receive_block(self, block_id: int, heartbeat_timeout_s: float, block_timeout_s: float) -> BlockData:
         channel = self._require()
@@ -312,7 +334,7 @@ class TcpLink(RealTimeLink):
     def _await_ack(self, seq: int, what: str) -> None:
         self._await(lambda m: isinstance(m, Ack) and m.seq == seq, self.command_timeout_s, f"{what} acknowledgement", seq=seq)
 
-    def _await(self, wanted, timeout_s: float, what: str, *, seq: int | None = None, skip: tuple = ()):
+    def _await(self, wanted, timeout_s: float, what: str, *, seq: int | None = None):
         """The first message satisfying ``wanted`` within ``timeout_s``; errors for anything else."""
         channel = self._require()
         deadline = time.monotonic() + timeout_s
@@ -325,6 +347,4 @@ class TcpLink(RealTimeLink):
                 return message
             if isinstance(message, ErrorMessage) and (message.seq is None or message.seq == seq):
                 raise RobotError(f"robot refused {what.split()[0]}: {message.message}")
-            if isinstance(message, skip):
-                continue
             raise MalformedMessageError(f"unexpected {message.type} frame while waiting for {what}")

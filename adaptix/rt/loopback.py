@@ -12,6 +12,7 @@ to end without hardware, exactly as it would against a MicroLabBox.
 from __future__ import annotations
 
 import importlib
+import json
 import math
 import multiprocessing
 import socket
@@ -76,6 +77,12 @@ class LoopbackSpec(BaseModel):
         total_mass_kg, motor, n_motors, sample_period_s: override single
             figures of the describe message.
         startup_timeout_s: for building the plant and for the host to connect (s).
+        event_log: a file the target appends its safety events to, one JSON
+            object a line: ``{"event": "safe_state", "reason": ...}`` each
+            time it enters its safe state, ``{"event": "ack", "of":
+            "safe_state", "seq": ...}`` each time a safe-state
+            acknowledgement has left it. The target's own account, to check
+            the host's record against.
     """
 
     model_config = ConfigDict(extra="forbid")
@@ -90,6 +97,7 @@ class LoopbackSpec(BaseModel):
     n_motors: int | None = Field(default=None, ge=1)
     sample_period_s: float | None = Field(default=None, gt=0)
     startup_timeout_s: float = Field(default=60.0, gt=0)
+    event_log: str | None = None
 
     def resolved(self, lookup: Lookup | None) -> LoopbackSpec:
         """A copy whose registry names are replaced by the factories ``lookup(kind, name)``
@@ -247,28 +255,39 @@ class LoopbackServer:
         self.abandoned: _RunningBlock | None = None
         self.in_safe_state = False
         self.safe_state_reason = ""
+        # After a damaged host frame the stream is trusted for the safe-state exchange only.
+        self.stream_damaged = False
 
     def run(self) -> None:
-        """Serve until ``bye``, a closed connection or a malformed host frame; always ends in the safe state."""
+        """Serve until ``bye`` or a closed connection; always ends in the safe state."""
         try:
             self._serve()
         except LinkClosedError:  # the host went away while we were sending
             self.enter_safe_state("host connection closed")
+
+    def log(self, event: str, **fields: Any) -> None:
+        """Append one safety event to the spec's ``event_log`` (if any)."""
+        if self.spec.event_log is None:
+            return
+        with open(self.spec.event_log, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"event": event, **fields}) + "\n")
 
     def _serve(self) -> None:
         last_host = time.monotonic()
         while True:
             tick = self.heartbeat_period_s / 2 if self.block else 0.25
             try:
-                message = self.channel.recv(tick)
+                message = self.channel.recv(tick, resynchronise=self.stream_damaged)
             except LinkClosedError:
                 self.enter_safe_state("host connection closed")
                 return
             except MalformedMessageError as exc:
-                # After a bad frame the stream cannot be trusted: stop safely and close.
+                # After a bad frame the stream cannot be trusted: stop safely, say why, and from
+                # now on answer only the host's safe-state command (read on through the damage).
                 self.enter_safe_state(str(exc))
-                self._send_quietly(ErrorMessage(message=f"{exc}; target entered its safe state and closes"))
-                return
+                self.stream_damaged = True
+                self._send_quietly(ErrorMessage(message=f"{exc}; target entered its safe state"))
+                continue
             now = time.monotonic()
             if message is not None:
                 last_host = now
@@ -293,6 +312,7 @@ class LoopbackServer:
         target sets motor currents to zero and vents the valves here."""
         self.in_safe_state = True
         self.safe_state_reason = reason
+        self.log("safe_state", reason=reason)
         if self.block is not None:
             self.abandoned, self.block = self.block, None
 
@@ -314,11 +334,15 @@ class LoopbackServer:
                 return
             if not self.greeted:
                 raise RuntimeError("hello expected first")
-            if isinstance(message, Ping):
-                self.channel.send(Pong(seq=seq))
-            elif isinstance(message, SafeState):
+            if isinstance(message, SafeState):
                 self.enter_safe_state(message.reason)
                 self.channel.send(Ack(seq=seq))
+                self.log("ack", of="safe_state", seq=seq)
+            elif self.stream_damaged:
+                raise RuntimeError(f"the host's stream was damaged ({self.safe_state_reason}): only safe_state "
+                                   "is answered on this connection; reconnect")
+            elif isinstance(message, Ping):
+                self.channel.send(Pong(seq=seq))
             elif isinstance(message, Configure):
                 self.configured = self._configure(message)
                 self.channel.send(Ack(seq=seq))

@@ -10,7 +10,11 @@ byte), the frame number (4 bytes: 1, 2, 3, ... per sender and connection), the
 payload length (4 bytes) and a CRC32 (4 bytes, ``zlib.crc32``) over the frame
 number, length and payload. A frame with another version, a bad CRC or a
 frame number that is not the next one (a frame lost, repeated or out of
-order) ends the link: the stream cannot be trusted after it.
+order) is a fault: the stream cannot be trusted after it for anything but
+the safe state. Only to confirm the safe state does a side read on through a
+damaged stream (``FrameChannel.recv(..., resynchronise=True)``): it skips
+stale and unusable frames, finds the next frame whose CRC holds even after
+a corrupted length, and accepts a gap in the numbers.
 
 Numbers are plain JSON numbers (NaN and infinity are not JSON and are
 refused); arrays are lists of floats, 2-D arrays lists of rows (one row per
@@ -369,8 +373,9 @@ class RawFrame:
     crc: int
     body: bytes
 
-    def to_bytes(self) -> bytes:
-        return _HEADER.pack(self.version, self.number, len(self.body), self.crc) + self.body
+    def to_bytes(self, *, length: int | None = None) -> bytes:
+        """The frame as sent; ``length`` replaces the header's payload length (to corrupt it in tests)."""
+        return _HEADER.pack(self.version, self.number, len(self.body) if length is None else length, self.crc) + self.body
 
 
 def pop_raw_frame(buffer: bytearray) -> RawFrame | None:
@@ -393,6 +398,34 @@ def pop_raw_frame(buffer: bytearray) -> RawFrame | None:
     return RawFrame(version, number, crc, body)
 
 
+def pop_resynchronised_frame(buffer: bytearray) -> RawFrame | None:
+    """Take the first whole frame whose CRC holds off ``buffer``, discarding the bytes before it; None while there is none.
+
+    For reading on through a damaged stream: a frame with a corrupted byte,
+    version or length, and any bytes that cannot start a frame, are skipped.
+    A frame can only start at a version byte, and that byte never occurs in a
+    payload (JSON escapes control characters), so a candidate is only ever a
+    header; one whose CRC holds is a frame (a false match has chance 2**-32).
+    A candidate whose claimed length runs past the buffer may be a frame
+    still arriving or a corrupted length: a later candidate that is a whole
+    frame decides it.
+    """
+    marker = bytes([PROTOCOL_VERSION])
+    first_candidate = start = buffer.find(marker)
+    while 0 <= start and len(buffer) - start >= _HEADER.size:
+        _, number, length, crc = _HEADER.unpack_from(buffer, start)
+        end = start + _HEADER.size + length
+        if length <= MAX_FRAME_BYTES and end <= len(buffer):
+            body = bytes(buffer[start + _HEADER.size : end])
+            if crc == frame_crc(number, body):
+                del buffer[:end]
+                return RawFrame(PROTOCOL_VERSION, number, crc, body)
+        start = buffer.find(marker, start + 1)
+    # Nothing before the first version byte can start a frame.
+    del buffer[: len(buffer) if first_candidate < 0 else first_candidate]
+    return None
+
+
 def decode_body(body: bytes, *, from_target: bool) -> BaseModel:
     """Parse and validate one frame body; ``MalformedMessageError`` names the problem."""
     try:
@@ -401,6 +434,8 @@ def decode_body(body: bytes, *, from_target: bool) -> BaseModel:
         raise MalformedMessageError(f"frame is not UTF-8: {exc}") from None
     except ValueError as exc:  # json.JSONDecodeError is a ValueError, so is a refused NaN
         raise MalformedMessageError(f"frame is not valid JSON: {exc}") from None
+    except RecursionError:  # json recurses once per nesting level: "[[[[..." exhausts the stack
+        raise MalformedMessageError("frame nests its JSON too deeply") from None
     if not isinstance(data, dict):
         raise MalformedMessageError(f"frame is a JSON {type(data).__name__}, not an object")
     kind = data.get("type")
@@ -422,6 +457,9 @@ class FrameChannel:
     the stream, and checks every frame's CRC and number. ``send`` is
     thread-safe (the loopback server sends heartbeats and block data from
     different places) and numbers the frames 1, 2, 3, ...
+
+    ``skipped`` lists what ``recv(..., resynchronise=True)`` read past, one
+    reason per frame or run of bytes.
     """
 
     def __init__(self, sock: socket.socket, *, peer_is_target: bool):
@@ -431,6 +469,7 @@ class FrameChannel:
         self._send_lock = threading.Lock()
         self._sent = 0
         self._received = 0
+        self.skipped: list[str] = []
 
     def send(self, message: BaseModel) -> None:
         body = encode_body(message)
@@ -442,11 +481,20 @@ class FrameChannel:
             except OSError as exc:
                 raise LinkClosedError(f"cannot send {type(message).__name__}: {exc}") from None
 
-    def recv(self, timeout_s: float) -> BaseModel | None:
-        """The next message, or None if none completed within ``timeout_s``."""
+    def recv(self, timeout_s: float, *, resynchronise: bool = False) -> BaseModel | None:
+        """The next message, or None if none completed within ``timeout_s`` (s).
+
+        Normally a frame that fails its CRC, version or number check raises
+        ``MalformedMessageError``. With ``resynchronise``, for the safe-state
+        exchange after a fault, such frames are skipped instead (noted in
+        :attr:`skipped`): the next message is the next frame whose CRC holds,
+        whose number is past the last one read (a gap is accepted, a repeated
+        or overtaken frame skipped) and whose payload is a valid message.
+        """
         deadline = time.monotonic() + max(timeout_s, 0.0)
+        pop = self._pop_resynchronised if resynchronise else self._pop_frame
         while True:
-            message = self._pop_frame()
+            message = pop()
             if message is not None:
                 return message
             remaining = deadline - time.monotonic()
@@ -486,6 +534,24 @@ class FrameChannel:
             raise MalformedMessageError(f"frame {frame.number} arrived when frame {expected} was due: {problem}")
         self._received = frame.number
         return decode_body(frame.body, from_target=self._from_target)
+
+    def _pop_resynchronised(self) -> BaseModel | None:
+        while True:
+            size = len(self._buffer)
+            frame = pop_resynchronised_frame(self._buffer)
+            discarded = size - len(self._buffer) - (_HEADER.size + len(frame.body) if frame else 0)
+            if discarded:
+                self.skipped.append(f"{discarded} bytes that start no frame whose CRC holds")
+            if frame is None:
+                return None
+            if frame.number <= self._received:
+                self.skipped.append(f"frame {frame.number}: already past frame {self._received}")
+                continue
+            self._received = frame.number
+            try:
+                return decode_body(frame.body, from_target=self._from_target)
+            except MalformedMessageError as exc:
+                self.skipped.append(f"frame {frame.number}: {exc}")
 
     def close(self) -> None:
         try:

@@ -483,7 +483,47 @@ def test_malformed_frames_from_the_target_end_the_block_naming_the_problem(bad_f
     assert problem in record.invalid_reason and problem in str(caught.value)
     assert any(isinstance(m, SafeState) for m in target.received), "no safe-state command reached the target"
     assert plant.safe_state_events[-1].sent
-    assert record.extras["safe_state_sent"] == 1.0
+    # The host reads on past the bad frame to the rogue target's acknowledgement.
+    assert plant.safe_state_events[-1].acknowledged, record.invalid_reason
+    assert record.extras["safe_state_sent"] == 1.0 and record.extras["safe_state_acknowledged"] == 1.0
+
+
+def test_resynchronising_reads_on_past_every_kind_of_damage_to_the_next_usable_frame():
+    """The safe-state exchange's reading (issue #22): after a fault, the next frame whose CRC holds,
+    whose number is past the last one read and whose payload is a message."""
+    host, target = socket.socketpair()
+    channel = FrameChannel(host, peer_is_target=True)
+    pong = lambda seq: json.dumps({"v": 2, "type": "pong", "seq": seq}).encode()  # noqa: E731
+    good = frame_bytes(2, pong(2))
+    damaged = [
+        good[:13] + bytes([good[13] ^ 0x20]) + good[14:],  # a payload byte flipped
+        struct.pack(">BIII", 2, 3, 5, zlib.crc32(b"")) + pong(3),  # a length cut short
+        b"noise between frames",
+        struct.pack(">BIII", 2, 4, 2**31, 0),  # a length past the limit
+        frame_bytes(6, pong(6)),  # a gap: 3 to 5 never arrive intact
+        frame_bytes(5, pong(5)),  # overtaken: already past it
+        frame_bytes(6, pong(6)),  # repeated
+        frame_bytes(7, b'{"v":2,"type":"telemetry"}'),  # a CRC that holds over a payload that is no message
+        frame_bytes(8, pong(8)),
+    ]
+    try:
+        target.sendall(frame_bytes(1, pong(1)) + b"".join(damaged))
+        assert channel.recv(1.0) == Pong(seq=1)
+        assert channel.recv(1.0, resynchronise=True) == Pong(seq=6)
+        assert channel.recv(1.0, resynchronise=True) == Pong(seq=8)
+        assert channel.recv(0.05, resynchronise=True) is None
+        skipped = " | ".join(channel.skipped)
+        discarded = sum(len(part) for part in damaged[:4])  # everything before frame 6
+        for note in (f"{discarded} bytes that start no frame whose CRC holds", "frame 5: already past frame 6",
+                     "frame 6: already past frame 6", "frame 7: malformed telemetry frame"):
+            assert note in skipped, skipped
+        # The strict reading goes on from there: frame 9 is due.
+        target.sendall(frame_bytes(10, pong(10)))
+        with pytest.raises(MalformedMessageError, match="frame 10 arrived when frame 9 was due"):
+            channel.recv(1.0)
+    finally:
+        channel.close()
+        target.close()
 
 
 # ------------------------------------------------------------------ safety envelope
@@ -511,7 +551,8 @@ def test_bounds_may_only_narrow_the_declared_safe_set():
                                          r"safe set \[2, 10\] 1e5 Pa"):
         UPedHardwarePlant({"bounds": {"touchdown_pressure": (1.0, 12.0)}})
     # ... which a run config meets when it is resolved, before block 1, with the field's path.
-    from adaptix.config import ConfigError, RunConfig, resolve
+    from adaptix.runs.config import ConfigError, RunConfig
+    from adaptix.runs.resolve import resolve
 
     wide = RunConfig(plant="uped-hardware", plant_settings={"bounds": {"knee_stiffness": [0.0, 1e9]}})
     with pytest.raises(ConfigError, match=r"plant_settings: bounds.knee_stiffness: \[0, 1e\+09\] .* widens"):
@@ -539,8 +580,9 @@ def test_applied_values_within_a_declared_tolerance_are_recorded_as_applied():
 
 
 def test_robot_extras_cannot_shadow_the_records_columns(tmp_path):
-    from adaptix.config import RunConfig, resolve
-    from adaptix.run import run_to_dir
+    from adaptix.runs.config import RunConfig
+    from adaptix.runs.resolve import resolve
+    from adaptix.runs.run import run_to_dir
 
     shadowing = {"cost": 0.0, "told_cost": 0.0, "valid": 0.0, "touchdown_pressure": 9.0, "pitch_range_rad": 0.1}
     record = UPedHardwarePlant(link=RecordingLink(extras=shadowing)).run_block(FakeGait(), VALUES_SI)
@@ -589,8 +631,8 @@ def test_a_second_robot_reuses_the_hardware_plant_with_its_own_specs_motors_and_
 def test_connect_time_link_errors_are_one_line_messages(tmp_path, capsys):
     import socket as socket_module
 
-    from adaptix.cli.common import EXIT_FAILED
     from adaptix.cli import main as cli_main
+    from adaptix.cli.common import EXIT_FAILED
 
     silent = socket_module.create_server(("127.0.0.1", 0))  # accepts, never answers
     closed = socket_module.create_server(("127.0.0.1", 0))
