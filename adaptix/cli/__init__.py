@@ -13,7 +13,8 @@ import sys
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ("run", "sweep", "montecarlo", "reproduce", "runs", "plugins", "bench",
             "compare",  # several adapters side by side (docs/adapters.md)
-            "animate")  # a recorded block as a GIF/MP4 (docs/gaits.md)
+            "animate",  # a recorded block as a GIF/MP4 (docs/gaits.md)
+            "dashboard")  # the store's runs live in the browser (docs/dashboard.md)
 
 
 def build_parser() -> argparse.ArgumentParser:
