@@ -67,7 +67,7 @@ class BayesianOptimisation(Adapter):
         return {"study_pickle_b64": pack((self._study, self._trial))}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
-        self._study, self._trial = unpack(state["study_pickle_b64"])
+        self._study, self._trial = unpack(state["study_pickle_b64"], "optuna")
 
     def describe(self) -> dict[str, Any]:
         return {"options": self.options.model_dump(), "library": "optuna"}

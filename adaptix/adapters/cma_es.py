@@ -84,7 +84,7 @@ class CMAES(Adapter):
                 "costs": list(self._costs)}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
-        self._es = unpack(state["es_pickle_b64"])
+        self._es = unpack(state["es_pickle_b64"], "cma")
         self._candidates = [[float(v) for v in c] for c in state["candidates"]]
         self._costs = [float(c) for c in state["costs"]]
 

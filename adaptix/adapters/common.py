@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import base64
 import importlib
+import io
 import pickle
 from collections.abc import Mapping, Sequence
 from types import ModuleType
 from typing import Any
 
 from ..parameters import ParameterSpace
+from .state_pickles import ALLOWED, ATTRIBUTES
 
 PEERS_EXTRA = "pip install 'adaptix[peers]'"
 
@@ -61,18 +63,69 @@ class UnitBox:
         return self.to_unit(self.space.initial())
 
 
+class StateRefusedError(ValueError):
+    """A peer adapter's state that cannot be loaded: it names a global its
+    library's allow-list does not admit (nothing in it ran), or it is no pickle."""
+
+
 def pack(obj: Any) -> str:
     """A library object that has no plain state, as base64 of its pickle.
 
     Used for pycma's CMAEvolutionStrategy, optuna's Study and nevergrad's
     optimisers: they pickle exactly (random generator included), and a
-    pickle is the only complete state they offer. Only unpack states you wrote.
+    pickle is the only complete state they offer. :func:`unpack` reads it
+    back through an allow-list.
     """
     return base64.b64encode(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)).decode("ascii")
 
 
-def unpack(text: str) -> Any:
-    return pickle.loads(base64.b64decode(text.encode("ascii")))
+class _AllowListUnpickler(pickle.Unpickler):
+    """The standard restricted unpickler: ``find_class`` admits only the allow-list's
+    ``module:name`` globals, checked before anything is imported."""
+
+    def __init__(self, file, library: str, allowed: frozenset[str]):
+        super().__init__(file)
+        self.library = library
+        self.allowed = allowed
+
+    def find_class(self, module: str, name: str) -> Any:
+        if f"{module}:{name}" not in self.allowed:
+            raise StateRefusedError(
+                f"refusing the {self.library} state: it names {module}:{name}, which a {self.library} state "
+                "never needs (adaptix.adapters.state_pickles lists what it may name); nothing in it was run"
+            )
+        if (module, name) == ("builtins", "getattr"):
+            return self._getattr
+        return super().find_class(module, name)
+
+    def _getattr(self, obj: Any, name: str) -> Any:
+        """``getattr`` for the pairs of ``state_pickles.ATTRIBUTES`` only (how a bound method is rebuilt)."""
+        cls = type(obj)
+        where = f"{cls.__module__}:{cls.__qualname__}"
+        if (where, name) not in ATTRIBUTES:
+            raise StateRefusedError(
+                f"refusing the {self.library} state: it looks up {name!r} on a {where}, which a "
+                f"{self.library} state never needs; nothing in it was run"
+            )
+        return getattr(obj, name)
+
+
+def unpack(text: str, library: str) -> Any:
+    """The object :func:`pack` wrote, for ``library`` (``"cma"``, ``"optuna"``, ``"nevergrad"``).
+
+    The pickle may name only the classes and functions the library's states
+    need (``adaptix.adapters.state_pickles``); a state naming anything else
+    (a function that runs commands or writes files, say) raises
+    :class:`StateRefusedError` before that name is even imported.
+    """
+    allowed = ALLOWED[library]
+    try:
+        data = base64.b64decode(text.encode("ascii"), validate=True)
+        return _AllowListUnpickler(io.BytesIO(data), library, allowed).load()
+    except StateRefusedError:
+        raise
+    except Exception as exc:  # not base64, a cut or corrupted pickle, a library refusing its own state
+        raise StateRefusedError(f"the {library} state cannot be read: {type(exc).__name__}: {exc}") from None
 
 
 def options_model(model, options) -> Any:

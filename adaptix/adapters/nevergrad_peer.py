@@ -75,7 +75,7 @@ class NevergradAdapter(Adapter):
         return {"optimizer_pickle_b64": pack((self._opt, self._candidate))}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
-        self._opt, self._candidate = unpack(state["optimizer_pickle_b64"])
+        self._opt, self._candidate = unpack(state["optimizer_pickle_b64"], "nevergrad")
 
     def describe(self) -> dict[str, Any]:
         return {"options": self.options.model_dump(), "library": "nevergrad"}

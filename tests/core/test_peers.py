@@ -180,4 +180,4 @@ def test_unit_box_round_trip_and_pack():
     box = UnitBox(space)
     assert box.initial() == pytest.approx([2 / 15, 0.25, 0.5])
     assert box.from_unit([1.0, 0.0, 1.0 + 1e-12]) == {"angle_deg": 25.0, "pressure_1e5pa": 2.0, "gain": 1.0}
-    assert unpack(pack({"a": [1.5, math.pi]})) == {"a": [1.5, math.pi]}
+    assert unpack(pack({"a": [1.5, math.pi]}), "cma") == {"a": [1.5, math.pi]}
