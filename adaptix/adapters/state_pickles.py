@@ -80,17 +80,6 @@ CMA = NUMPY | frozenset(
         "cma.utilities.utils:ElapsedWCTime",
         "cma.utilities.utils:MoreToWrite",
         "cma.utilities.utils:SolutionDict",
-        "numpy:dtype",
-        "numpy:ndarray",
-        "numpy._core.multiarray:_reconstruct",
-        "numpy._core.multiarray:scalar",
-        "numpy._core.numeric:_frombuffer",
-        "numpy.linalg:eigh",
-        "numpy.random._pcg64:PCG64",
-        "numpy.random._pickle:__bit_generator_ctor",
-        "numpy.random._pickle:__generator_ctor",
-        "numpy.random.bit_generator:SeedSequence",
-        "numpy.random.bit_generator:__pyx_unpickle_SeedSequence",
     }
 )
 
