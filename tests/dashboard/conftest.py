@@ -67,6 +67,18 @@ def write_sweep(store: RunStore) -> int:
     return exp_id
 
 
+def start_live_run(path: Path, folder: Path, seed: int):
+    """What `adaptix run --store` leaves while it walks: an experiment of kind "run" named by its
+    folder, no blocks in the store yet, and the folder's blocks.csv that it appends block by block."""
+    from adaptix.runs.runio import BlocksWriter
+
+    folder.mkdir()
+    with RunStore(path) as store:
+        exp_id = store.create_experiment("run", str(folder), {"plant": "landscape", "gait": "trot",
+                                                               "adapter": "sgd-tanh"}, seed=seed)
+    return exp_id, BlocksWriter(folder / "blocks.csv", ["stride_angle", "touchdown_pressure"])
+
+
 def file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 

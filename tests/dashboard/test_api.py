@@ -22,7 +22,8 @@ from adaptix.cli import main as adaptix_main  # noqa: E402
 from adaptix.dashboard import DashboardError, check_store, create_app, is_loopback, serving  # noqa: E402
 from adaptix.runs.store import SCHEMA_VERSION, RunStore  # noqa: E402
 
-from conftest import BATCH_BLOCKS, BATCH_RUNS, RUN_BLOCKS, file_digest, synthetic_rows, run_result  # noqa: E402
+from conftest import (BATCH_BLOCKS, BATCH_RUNS, RUN_BLOCKS, file_digest, run_result, start_live_run,  # noqa: E402
+                      synthetic_rows)
 
 
 @pytest.fixture(scope="module")
@@ -145,15 +146,9 @@ def test_serving_leaves_the_store_bytes_as_they_were(store_path, tmp_path):
 
 
 def test_a_live_run_grows_from_its_folder_until_the_store_has_it(tmp_path):
-    from adaptix.runs.runio import BlocksWriter
-
-    path, folder = tmp_path / "live.db", tmp_path / "run"
-    folder.mkdir()
+    path = tmp_path / "live.db"
     rows = synthetic_rows(6, seed=0)
-    with RunStore(path) as store:
-        exp_id = store.create_experiment("run", str(folder), {"plant": "landscape", "gait": "trot",
-                                                               "adapter": "sgd-tanh"}, seed=1)
-    writer = BlocksWriter(folder / "blocks.csv", ["stride_angle", "touchdown_pressure"])
+    exp_id, writer = start_live_run(path, tmp_path / "run", seed=1)
     with TestClient(create_app(path)) as c:
         seen = []
         for row in rows:

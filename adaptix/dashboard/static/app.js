@@ -214,13 +214,17 @@ function applyFilter() {
 async function refreshExperiment() {
   const {id} = state.route;
   const root = $("#view-exp");
+  const route = state.route;
   let exp;
   try {
     exp = await getJSON(`/api/experiments/${id}`);
   } catch (error) {
-    root.replaceChildren(el("h2", {text: `experiment ${id}`}), el("p", {class: "panel-error", text: error.message}));
+    if (state.route === route) {
+      root.replaceChildren(el("h2", {text: `experiment ${id}`}), el("p", {class: "panel-error", text: error.message}));
+    }
     return;
   }
+  if (state.route !== route) return; // the user went elsewhere while this was on its way
   const first = !state.exp;
   state.exp = exp;
   if (first) buildExperiment(root, exp);
@@ -297,6 +301,7 @@ async function refreshUnit(exp, unit) {
   if (!state.series || state.series.key !== key) state.series = {key, blocks: [], after: 0};
   const s = state.series;
   const body = await getJSON(`/api/experiments/${exp.id}/blocks?unit=${encodeURIComponent(unit)}&after=${s.after}`);
+  if (state.series !== s) return; // another view or unit since
   // the page asks only for blocks after the last one told; a retried block's attempts come together
   s.blocks = s.blocks.filter(b => b.block <= s.after).concat(body.blocks);
   const told = s.blocks.filter(b => b.told_cost !== null);
@@ -485,6 +490,7 @@ function drawConfig(exp) {
 // ----------------------------------------------------------------- overlay
 
 async function refreshOverlay() {
+  const route = state.route;
   const root = $("#view-overlay");
   if (!root.childElementCount) {
     root.append(el("h2", {text: `overlay of experiments ${state.route.ids.join(", ")}`}),
@@ -520,6 +526,7 @@ async function refreshOverlay() {
       notes.push(`${id}: ${error.message}`);
     }
   }
+  if (state.route !== route) return;
   const costNode = document.getElementById("overlay-cost");
   $(".panel-error", costNode).textContent = notes.join("; ");
   Plotly.react(plotDiv(costNode, "overlay-cost-plot"), curves.map(c => {
