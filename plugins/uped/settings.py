@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from adaptix.ground import GroundSettings
+from adaptix.sim.ground import GroundSettings
 from adaptix.parameters import ParameterSpace, ParameterSpec
 from adaptix.plant import LegLayout
 
@@ -28,7 +28,7 @@ LEGS = LegLayout(("front_left", "front_right", "hind_left", "hind_right"), ("hip
 class UPedSettings(GroundSettings):
     """Operating conditions and numerics of the simulated UPed.
 
-    The ground settings are the core's (adaptix.ground.GroundSettings: the paper's Sec. 4.1.1
+    The ground settings are the core's (adaptix.sim.ground.GroundSettings: the paper's Sec. 4.1.1
     uneven ground, 100 kN/m tile or 20 kN/m mulch).
     """
 

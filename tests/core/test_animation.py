@@ -1,4 +1,4 @@
-"""adaptix.animation and ``adaptix animate``/``adaptix run --record-blocks``: recordings in, GIF/PNG out."""
+"""adaptix.sim.animation and ``adaptix animate``/``adaptix run --record-blocks``: recordings in, GIF/PNG out."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from adaptix.animation import (TrajectoryError, animate, can_record, check_trajectory, frame_png, load_trajectory,
-                               moves_in_y, save_trajectory, trajectory_path)
+from adaptix.sim.animation import (TrajectoryError, animate, can_record, check_trajectory, frame_png,
+                                   load_trajectory, moves_in_y, save_trajectory, trajectory_path)
 from adaptix.cli import main
 from adaptix.plant import Plant
 

@@ -1,8 +1,8 @@
-"""The DART setup the simulated plants share (adaptix/dart_world.py)."""
+"""The DART setup the simulated plants share (adaptix/sim/dart_world.py)."""
 
 import pytest
 
-from adaptix.dart_world import physics_substeps, skeleton_world
+from adaptix.sim.dart_world import physics_substeps, skeleton_world
 
 
 def test_physics_substeps_per_control_period():

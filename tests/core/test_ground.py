@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from adaptix.ground import AR1Sequence, GroundProfile, GroundSettings
+from adaptix.sim.ground import AR1Sequence, GroundProfile, GroundSettings
 
 
 def test_eq12_statistics_on_a_long_sequence():

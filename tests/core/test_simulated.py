@@ -1,4 +1,4 @@
-"""adaptix.simulated.SimulatedPlant: the block skeleton UPed and Solo-12 share, on a stand-in robot."""
+"""adaptix.sim.simulated.SimulatedPlant: the block skeleton UPed and Solo-12 share, on a stand-in robot."""
 
 import math
 from types import SimpleNamespace
@@ -6,10 +6,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from adaptix.ground import GroundSettings
+from adaptix.sim.ground import GroundSettings
 from adaptix.plant import Gait
 from adaptix.records import MotorConstants
-from adaptix.simulated import SimulatedPlant
+from adaptix.sim.simulated import SimulatedPlant
 
 
 class Settings(GroundSettings):

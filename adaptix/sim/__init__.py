@@ -1,0 +1,10 @@
+"""The simulation helpers shared by the simulated robots (UPed, Solo-12, a third one).
+
+* :mod:`~adaptix.sim.simulated`: ``SimulatedPlant``, the block every simulated plant walks;
+* :mod:`~adaptix.sim.ground`: the paper's uneven compliant ground (Eq. 12) and its settings;
+* :mod:`~adaptix.sim.dart_world`: the DART world of a one-skeleton plant;
+* :mod:`~adaptix.sim.animation`: animations of a recorded block.
+
+The old paths ``adaptix.ground``, ``adaptix.dart_world``, ``adaptix.simulated`` and
+``adaptix.animation`` re-export these modules for one release.
+"""
