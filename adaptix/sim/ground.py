@@ -5,8 +5,9 @@ the damping and the slope are their nominal values plus an AR(1) perturbation (E
 ``GroundProfile`` generates the cells, seeded, as a robot walks on; ``GroundSettings``
 is the block of plant settings that describes such a ground, the same keys for every
 plant that walks on it (UPed, Solo-12), with ``ground_profile`` and ``ground_figures``
-turning them into a profile and its SI figures. The contact law that a foot feels on a
-cell is the plant's (its step kernel reads the arrays of ``as_lists``).
+turning them into a profile and its SI figures. A plant's step kernel reads the arrays of
+``as_lists`` as one table, looks a foot up in it and applies the contact law of
+:mod:`adaptix.sim.contact` (whose ``G_*`` constants name the table's rows).
 """
 
 from __future__ import annotations
@@ -145,8 +146,9 @@ class GroundProfile:
         self.extend()
 
     def as_lists(self) -> tuple[list[float], ...]:
-        """The cell arrays as Python lists for the scalar step loop:
-        (height at cell start, tan slope, cell start x, cos slope, sin slope, stiffness, damping)."""
+        """The cell arrays as Python lists for the step kernels' ground table (rows
+        adaptix.sim.contact.G_*): (height at cell start, tan slope, cell start x, cos slope,
+        sin slope, stiffness, damping)."""
         return (
             self.height_at_cell_start.tolist(),
             self.tan_slope.tolist(),

@@ -20,6 +20,9 @@ from __future__ import annotations
 
 import math
 
+from adaptix.sim.contact import (G_C, G_COS, G_K, G_SIN, ground_cell, ground_height_m, near_table_end,
+                                 penetration_m)
+
 from .compiled import interpreted, njit
 from .physics import (
     end_stop_force_n,
@@ -43,8 +46,6 @@ N_ISTATE = 4
  P_ROD_AREA, P_SUPPLY, P_DEAD, P_KEEP, P_VFAST, P_VCUSH, P_CUSHION, P_CLIM, P_MU, P_PENALTY, P_STOPK,
  P_STOPC, P_STROKE, P_PITCH, P_CLEAR, P_GX0, P_INVCELL, P_MAXCOMP, P_CLOSE_AT_CONTACT) = range(31)
 N_PARAMS = 31
-# ground table rows (as GroundProfile.as_lists)
-G_Z, G_TAN, G_X, G_COS, G_SIN, G_K, G_C = range(7)
 # leg geometry columns; leg dof columns; kinematics scratch columns (leg_points' results)
 L_OX, L_OZ, L_P0, L_K0, L_L1, L_L2 = range(6)
 D_HIP, D_KNEE, D_PISTON = range(3)
@@ -64,7 +65,6 @@ FALL_DIVERGED, FALL_PITCH, FALL_TRUNK = 1, 2, 3
 @njit
 def _end_of_sample(j, q, v, fs, ist, dofs, gnd, par, rec, rec_contact, record):
     """Largest stance compression, fall checks and the recorded row of sample j (post-step q, v)."""
-    ncells = gnd.shape[1]
     for i in range(4):
         if ist[i, I_MODE] == VALVE_CLOSED and q[dofs[i, D_PISTON]] > par[P_MAXCOMP]:
             par[P_MAXCOMP] = q[dofs[i, D_PISTON]]
@@ -80,8 +80,7 @@ def _end_of_sample(j, q, v, fs, ist, dofs, gnd, par, rec, rec_contact, record):
     elif abs(q[2]) > par[P_PITCH]:
         fall = FALL_PITCH
     else:
-        cell = min(max(int((q[0] - par[P_GX0]) * par[P_INVCELL]), 0), ncells - 1)
-        if q[1] - (gnd[G_Z, cell] + gnd[G_TAN, cell] * (q[0] - gnd[G_X, cell])) < par[P_CLEAR]:
+        if q[1] - ground_height_m(gnd, ground_cell(gnd, q[0], par[P_GX0], par[P_INVCELL]), q[0]) < par[P_CLEAR]:
             fall = FALL_TRUNK
     if record:
         for i in range(4):
@@ -142,7 +141,6 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
     At ``sub == 0`` and j > 0 it first closes sample j - 1 (fall checks, recording), then
     sets the valves and runs the hip PID of sample j. Writes the generalized forces to f.
     """
-    ncells = gnd.shape[1]
     gx0, inv_cell = par[P_GX0], par[P_INVCELL]
     b = -q[2]  # trunk angle about +y (DART's pitch is about -y)
     cb, sb = math.cos(b), math.sin(b)
@@ -155,7 +153,7 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
          kin[i, K_C2], kin[i, K_LS1], kin[i, K_LC1]) = leg_points(
             x, z, cb, sb, b, geo[i, L_OX], geo[i, L_OZ], geo[i, L_P0], geo[i, L_K0], geo[i, L_L1], geo[i, L_L2],
             q[h], q[kn], q[pi])
-        if int((kin[i, K_FX] - gx0) * inv_cell) >= ncells - 2:
+        if near_table_end(gnd, kin[i, K_FX], gx0, inv_cell):
             return NEED_GROUND
     if sub == 0:
         if j > 0:
@@ -191,11 +189,9 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
         fx, fz, s2, c2 = kin[i, K_FX], kin[i, K_FZ], kin[i, K_S2], kin[i, K_C2]
         s = q[pi]
         ell = geo[i, L_L2] - s
-        cell = int((fx - gx0) * inv_cell)
-        if cell < 0:
-            cell = 0
+        cell = ground_cell(gnd, fx, gx0, inv_cell)
         ca, sa = gnd[G_COS, cell], gnd[G_SIN, cell]
-        depth = (gnd[G_Z, cell] + gnd[G_TAN, cell] * (fx - gnd[G_X, cell]) - fz) * ca
+        depth = penetration_m(gnd, cell, fx, fz)
         if depth > 0.0:
             b1d = bd + v[h]
             fxd, fzd = foot_velocity(v[0], v[1], bd, hx - x, hz - z, kin[i, K_LS1], kin[i, K_LC1], ell, s2, c2,

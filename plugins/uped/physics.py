@@ -1,5 +1,5 @@
 """UPed physics in closed form: Eq. 1 and 2 (piston), the foot contact law, the leg kinematics
-(the Eq. 12 uneven ground is the core's, adaptix.ground).
+(the Eq. 12 uneven ground and the contact law are the core's, adaptix.sim).
 
 The scalar functions marked "step kernel" are the force laws and the kinematics that
 kernel.step calls once per leg and physics step: compiled with numba (compiled.njit),
@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from adaptix.ground import AR1Sequence, GroundProfile  # noqa: F401  (moved to the core; kept importable from here)
+from adaptix.sim.contact import contact_force
+from adaptix.sim.ground import AR1Sequence, GroundProfile  # noqa: F401  (moved to the core; kept importable from here)
 
 from .compiled import njit
 
@@ -86,22 +87,17 @@ def foot_contact_force(
     damping_ns_per_m: float,
     friction_coefficient: float,
 ) -> tuple[float, float, bool]:
-    """One foot in contact (penetration > 0), scalar form (step kernel).
+    """One foot in contact (penetration > 0), scalar form (step kernel): the planar case of the
+    core's 3-D law (adaptix.sim.contact.contact_force, no stretch or velocity across the plane).
 
     F_n = max(0, K d - c v_n) (v_n positive away from the ground);
     F_t = -K u - c v_t capped at |F_t| <= mu F_n (Coulomb).
     Returns (F_n, F_t, sliding).
     """
-    f_n = stiffness_n_per_m * penetration_m - damping_ns_per_m * normal_velocity_m_s
-    if f_n < 0.0:
-        f_n = 0.0
-    f_t = -stiffness_n_per_m * tangential_stretch_m - damping_ns_per_m * tangential_velocity_m_s
-    cap = friction_coefficient * f_n
-    if f_t > cap:
-        return f_n, cap, True
-    if f_t < -cap:
-        return f_n, -cap, True
-    return f_n, f_t, False
+    f_n, f_t, _, sliding = contact_force(penetration_m, normal_velocity_m_s, tangential_stretch_m, 0.0,
+                                         tangential_velocity_m_s, 0.0, stiffness_n_per_m, damping_ns_per_m,
+                                         friction_coefficient)
+    return f_n, f_t, sliding
 
 
 def contact_forces(

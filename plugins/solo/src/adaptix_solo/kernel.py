@@ -18,18 +18,28 @@ Conventions (checked against DART and pinocchio in tests/solo/test_model.py):
   with the joint origins of the URDF (no rotation in any origin).
 
 Ground (paper Eq. 12 extended to 3D): the ground varies along the walking direction x
-in cells (stiffness, damping, slope, from adaptix.ground.GroundProfile) and is
+in cells (stiffness, damping, slope, from adaptix.sim.ground.GroundProfile) and is
 level across y. A foot below the surface feels the same spring-damper law as UPed's
-feet: normal F_n = max(0, K d - c v_n); tangential, now a 2D spring anchored at
-touchdown, F_t = -K u - c v_t, capped at |F_t| <= mu F_n (Coulomb circle), the anchor
-slipping so that the spring carries the capped force.
+feet (the core's, adaptix.sim.contact.contact_force): normal F_n = max(0, K d - c v_n);
+tangential, now a 2D spring anchored at touchdown, F_t = -K u - c v_t, capped at
+|F_t| <= mu F_n (Coulomb circle), the anchor slipping so that the spring carries the
+capped force. numba compiles it through the core's switch (adaptix.sim.compiled);
+``interpreted_step`` is the same code run by the interpreter.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
-from numba import njit
+from adaptix.sim.compiled import interpreted, kernel_compiler
+# the ground table's rows and lookup and the contact law are the core's (G_X, G_Z: the rows a caller fills, as
+# tests/solo/test_solo_model.py does, named here too)
+from adaptix.sim.contact import (G_C, G_COS, G_K, G_SIN, G_X, G_Z, contact_force, ground_cell,  # noqa: F401
+                                 ground_height_m, near_table_end, penetration_m)
+
+#: numba's njit, cached in a folder keyed on this file and the core's compiled modules
+njit = kernel_compiler(Path(__file__))
 
 # Few arguments: numba's dispatch costs ~0.15 us per argument on every call, so the state,
 # parameters, per-sample commands and scratch space travel in one array each.
@@ -45,8 +55,6 @@ N_PARAMS = 33
 C_TARGET, C_RATE, C_SWEEP, C_SWEEP_RATE = 0, 12, 24, 28
 N_CTL = 32
 # scratch (10 x 3): base rotation (rows 0-2), a leg's joint points (3-6), its foot Jacobian (7-9)
-# ground table rows (as GroundProfile.as_lists)
-G_Z, G_TAN, G_X, G_COS, G_SIN, G_K, G_C = range(7)
 # recorded columns: motor currents, joint velocities, foot normal forces, generalized positions
 R_AMPS, R_JOINTV, R_NORMAL, R_Q = 0, 12, 24, 28
 N_REC = 46
@@ -56,7 +64,7 @@ FALL_SHIFT = 2  # code >> FALL_SHIFT: a fall code below
 FALL_DIVERGED, FALL_TILT, FALL_TRUNK = 1, 2, 3
 
 
-@njit(cache=True)
+@njit
 def rotation_matrix(q, out):
     """Rodrigues: the base rotation from DART's rotation vector q[0:3] into ``out`` (3x3)."""
     rx, ry, rz = q[0], q[1], q[2]
@@ -80,7 +88,7 @@ def rotation_matrix(q, out):
     out[2, 2] = c + kz * kz * t
 
 
-@njit(cache=True)
+@njit
 def leg_kinematics(q, geo, leg, points, jac):
     """Leg ``leg``'s joint points and foot Jacobian in the base frame.
 
@@ -121,10 +129,9 @@ def leg_kinematics(q, geo, leg, points, jac):
     jac[0, 2], jac[1, 2], jac[2, 2] = ux, c1 * uy - s1 * uz, s1 * uy + c1 * uz
 
 
-@njit(cache=True)
+@njit
 def _end_of_sample(j, q, v, st, gnd, par, rec, record):
     """Fall checks and the recorded row of sample j (post-step q, v); returns a fall code."""
-    ncells = gnd.shape[1]
     total = 0.0
     for x in q:
         total += x
@@ -141,8 +148,7 @@ def _end_of_sample(j, q, v, st, gnd, par, rec, record):
         r22 = math.cos(angle) + kz * kz * (1.0 - math.cos(angle))
     if r22 < par[P_TILT_COS]:
         return FALL_TILT
-    cell = min(max(int((q[3] - par[P_GX0]) * par[P_INVCELL]), 0), ncells - 1)
-    if q[5] - (gnd[G_Z, cell] + gnd[G_TAN, cell] * (q[3] - gnd[G_X, cell])) < par[P_CLEAR]:
+    if q[5] - ground_height_m(gnd, ground_cell(gnd, q[3], par[P_GX0], par[P_INVCELL]), q[3]) < par[P_CLEAR]:
         return FALL_TRUNK
     if record:
         for k in range(12):
@@ -155,13 +161,13 @@ def _end_of_sample(j, q, v, st, gnd, par, rec, record):
     return 0
 
 
-@njit(cache=True)
+@njit
 def end_of_sample(j, q, v, st, gnd, par, rec, record):
     """``_end_of_sample`` on its own (after the last physics step of a walk), shifted like ``step``'s codes."""
     return _end_of_sample(j, q, v, st, gnd, par, rec, record) << FALL_SHIFT
 
 
-@njit(cache=True)
+@njit
 def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
     """One physics step of controller sample j (substep ``sub``): returns 0 or a code above.
 
@@ -176,7 +182,6 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
     other side's: HFE target += side c sweep, c = clip(P_STEER yaw, +-P_STEER_MAX),
     side +1 for the left legs (FL, HL), -1 for the right ones.
     """
-    ncells = gnd.shape[1]
     gx0, inv_cell = par[P_GX0], par[P_INVCELL]
     rot, points, jac = scratch[0:3], scratch[3:7], scratch[7:10]
     rotation_matrix(q, rot)
@@ -184,7 +189,7 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
     for i in range(4):
         leg_kinematics(q, geo, i, points, jac)
         fx = q[3] + rot[0, 0] * points[3, 0] + rot[0, 1] * points[3, 1] + rot[0, 2] * points[3, 2]
-        if int((fx - gx0) * inv_cell) >= ncells - 2:
+        if near_table_end(gnd, fx, gx0, inv_cell):
             return NEED_GROUND
     if sub == 0:
         if j > 0:
@@ -219,11 +224,9 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
         ry = rot[1, 0] * pbx + rot[1, 1] * pby + rot[1, 2] * pbz
         rz = rot[2, 0] * pbx + rot[2, 1] * pby + rot[2, 2] * pbz
         px, py, pz = q[3] + rx, q[4] + ry, q[5] + rz
-        cell = int((px - gx0) * inv_cell)
-        if cell < 0:
-            cell = 0
+        cell = ground_cell(gnd, px, gx0, inv_cell)
         ca, sa = gnd[G_COS, cell], gnd[G_SIN, cell]
-        depth = (gnd[G_Z, cell] + gnd[G_TAN, cell] * (px - gnd[G_X, cell]) - pz) * ca
+        depth = penetration_m(gnd, cell, px, pz)
         leg = S_LEG + 4 * i
         if depth <= 0.0:
             st[S_CONTACT + i] = 0.0
@@ -246,20 +249,8 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
         ex, ey, ez = px - st[leg + F_ANCHOR_X], py - st[leg + F_ANCHOR_Y], pz - st[leg + F_ANCHOR_Z]
         u1 = ex * ca + ez * sa
         u2 = ey
-        v1 = vx * ca + vz * sa
-        v2 = vy
-        vn = -vx * sa + vz * ca
-        fn = k * depth - c * vn
-        if fn < 0.0:
-            fn = 0.0
-        t1 = -k * u1 - c * v1
-        t2 = -k * u2 - c * v2
-        cap = mu * fn
-        mag = math.sqrt(t1 * t1 + t2 * t2)
-        if mag > cap:  # Coulomb circle; the anchor slips so that the spring carries the capped force
-            scale = cap / mag
-            t1 *= scale
-            t2 *= scale
+        fn, t1, t2, sliding = contact_force(depth, -vx * sa + vz * ca, u1, u2, vx * ca + vz * sa, vy, k, c, mu)
+        if sliding:  # Coulomb circle; the anchor slips so that the spring carries the capped force
             s1 = u1 + t1 / k
             s2 = u2 + t2 / k
             st[leg + F_ANCHOR_X] += s1 * ca
@@ -282,3 +273,8 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
         for col in range(3):
             f[base + col] += jac[0, col] * bx + jac[1, col] * by + jac[2, col] * bz
     return 0
+
+
+#: the same step and end-of-sample check run by the interpreter, with the core's functions they call
+interpreted_step = interpreted(step)
+interpreted_end_of_sample = interpreted(end_of_sample)
