@@ -5,6 +5,7 @@
 * :mod:`~adaptix.sim.contact`: the ground table lookup and the 3-D spring-damper/Coulomb contact
   law that the step kernels call;
 * :mod:`~adaptix.sim.compiled`: numba's compile-or-interpret switch with its hash-keyed cache;
+* :mod:`~adaptix.sim.gait_sampling`: a gait's targets and swing phases at the controller samples;
 * :mod:`~adaptix.sim.dart_world`: the DART world of a one-skeleton plant;
 * :mod:`~adaptix.sim.animation`: animations of a recorded block.
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .valves import swing_intervals
+from adaptix.sim.gait_sampling import swing_intervals
 
 
 def swing_after_liftoff(swing: np.ndarray, in_contact: np.ndarray) -> tuple[np.ndarray, float]:

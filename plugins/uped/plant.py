@@ -32,11 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptix.dart_world import physics_substeps, skeleton_world
 from adaptix.parameters import ParameterSpace, ParameterSpec
 from adaptix.plant import Gait
 from adaptix.records import MotorConstants
-from adaptix.simulated import SimulatedPlant
+from adaptix.sim.dart_world import physics_substeps, skeleton_world
+from adaptix.sim.gait_sampling import sample_gait
+from adaptix.sim.simulated import SimulatedPlant
 
 from . import kernel, recording
 from .blocks import block_extras
@@ -123,7 +124,7 @@ class UPedPlant(SimulatedPlant):
         if self._fallen:  # run_block reports it as an invalid block
             self._fallen = f"fell while standing after reset: {self._fallen}"
 
-    # -- a block (adaptix.simulated.SimulatedPlant.run_block walks it) ---------------------
+    # -- a block (adaptix.sim.simulated.SimulatedPlant.run_block walks it) ---------------------
     def motor_constants(self) -> MotorConstants:
         motor = self.description.motor
         return MotorConstants(motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
@@ -131,19 +132,25 @@ class UPedPlant(SimulatedPlant):
     def forward_position_m(self) -> float:
         return float(self.skeleton.getPosition(0))
 
-    def _start_block(self, gait: Gait, values_si: Mapping[str, float]) -> None:
+    def _start_block(self, gait: Gait, values_si: Mapping[str, float]) -> int:
+        """Apply the block's robot parameters; returns the walks' block input, the valve schedule's
+        recharge lead (controller samples) at the block's P_td."""
         gait.fit(self.legs)
         self._apply_plant_values(values_si)
+        return self._recharge_lead_samples()
 
     def _walk_warmup(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, ramp: np.ndarray,
-                     block: None) -> None:
-        targets, velocities, swing = self._gait_samples(gait, values_si, n_samples)
-        self._walk(targets * ramp, velocities * ramp, self._valve_schedule(swing), record=False)
+                     block: int) -> None:
+        gait_samples = self._gait_samples(gait, values_si, n_samples)
+        self._walk(gait_samples.targets * ramp, gait_samples.velocities * ramp,
+                   self._valve_schedule(gait_samples.swing, block), record=False)
 
-    def _walk_counted(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, block: None):
+    def _walk_counted(self, gait: Gait, values_si: Mapping[str, float], n_samples: int, block: int):
         self._max_compression = 0.0
-        targets, velocities, swing = self._gait_samples(gait, values_si, n_samples)
-        return swing, [np.array(a) for a in self._walk(targets, velocities, self._valve_schedule(swing), record=True)]
+        gait_samples = self._gait_samples(gait, values_si, n_samples)
+        walked = self._walk(gait_samples.targets, gait_samples.velocities,
+                            self._valve_schedule(gait_samples.swing, block), record=True)
+        return gait_samples.swing, [np.array(a) for a in walked]
 
     def _block_signals(self, walked, stride_period_s: float):
         swing, (current, hip_velocity, in_contact, pitch, normal_force, compression) = walked
@@ -189,32 +196,23 @@ class UPedPlant(SimulatedPlant):
         self.model.set_knee_spring(float(values["knee_stiffness"]), float(values["knee_rest_angle"]))
 
     def _gait_samples(self, gait: Gait, values_si: Mapping[str, float], n: int):
-        """Hip targets, target velocities and swing flags at the n controller samples of a block."""
-        t = self.controller_period_s * np.arange(n)
-        try:  # the built-in gaits broadcast over a column of times
-            targets = np.asarray(gait.targets(t[:, None], values_si), dtype=float)
-            velocities = np.asarray(gait.target_velocities(t[:, None], values_si), dtype=float)
-            if targets.shape != (n, 4) or velocities.shape != (n, 4):
-                raise ValueError
-        except (ValueError, TypeError):
-            targets = np.array([gait.targets(float(ti), values_si) for ti in t])
-            velocities = np.array([gait.target_velocities(float(ti), values_si) for ti in t])
-        swing = gait.swing_mask(t[:, None], values_si)
-        if swing is None:  # the gait does not say: a swing leg moves forward, hip target decreasing
-            swing = velocities < 0
-        elif np.shape(swing) != (n, 4):
-            swing = np.array([gait.swing_mask(float(ti), values_si) for ti in t], dtype=bool)
-        swing = np.asarray(swing, dtype=bool)
-        return targets, velocities, swing
+        """Hip targets, target velocities and swing flags at the n controller samples of a block
+        (adaptix.sim.gait_sampling; a gait without a swing mask swings a leg whose hip target decreases)."""
+        return sample_gait(gait, values_si, self.controller_period_s * np.arange(n))
 
     def recharge_lead_time_s(self) -> float:
         """valves.recharge_lead_time_s at the current P_td (s)."""
         return recharge_lead_time_s(self.settings, self.touchdown_pressure_pa,
                                     self.description.piston.atmospheric_pressure_pa)
 
-    def _valve_schedule(self, swing: np.ndarray) -> np.ndarray:
-        """valves.valve_schedule for the gait's swing flags at the current P_td."""
-        lead = int(round(self.recharge_lead_time_s() / self.controller_period_s))
+    def _recharge_lead_samples(self) -> int:
+        """recharge_lead_time_s in controller samples (the valve schedule's lead at the current P_td)."""
+        return int(round(self.recharge_lead_time_s() / self.controller_period_s))
+
+    def _valve_schedule(self, swing: np.ndarray, lead_samples: int | None = None) -> np.ndarray:
+        """valves.valve_schedule for the gait's swing flags, the recharge lead ``lead_samples`` (default:
+        the current P_td's)."""
+        lead = self._recharge_lead_samples() if lead_samples is None else lead_samples
         return valve_schedule(swing, self.settings, lead)
 
     # -- the loop ----------------------------------------------------------------------

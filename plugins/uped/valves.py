@@ -19,7 +19,7 @@ while the rod side still holds the leg retracted, and the rod side vents only wh
 closes at the planned touchdown, so a leg whose charge does not beat the hold lands short
 with its gas at P_td and is pushed longer by it during stance, with the supply's energy.
 
-Pure numpy: no DART, no numba.
+Pure numpy: no DART, no numba (the swing intervals are the core's, adaptix.sim.gait_sampling).
 """
 
 from __future__ import annotations
@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from adaptix.sim.gait_sampling import swing_intervals
+
 if TYPE_CHECKING:
     from .settings import UPedSettings
 
@@ -35,13 +37,6 @@ if TYPE_CHECKING:
 #: retracting (cap side vented, rod side on the retraction supply), charged while held retracted
 #: (cap side on the P_td supply, rod side still on the retraction supply)
 VALVE_CLOSED, VALVE_SUPPLY, VALVE_VENT, VALVE_RETRACT, VALVE_HELD = 0, 1, 2, 3, 4
-
-
-def swing_intervals(swing: np.ndarray, leg: int) -> list[tuple[int, int]]:
-    """(start, stop) sample indices of each run of swing samples of one leg (stop exclusive)."""
-    s = swing[:, leg].astype(np.int8)
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], s, [0]))))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
 
 
 def recharge_lead_time_s(settings: UPedSettings, touchdown_pressure_pa: float, atmospheric_pressure_pa: float) -> float:

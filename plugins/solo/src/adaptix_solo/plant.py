@@ -39,12 +39,13 @@ from pathlib import Path
 import numpy as np
 from pydantic import Field, field_validator
 
-from adaptix.dart_world import physics_substeps, skeleton_world
-from adaptix.ground import GroundSettings
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import Gait, LegLayout
 from adaptix.records import MotorConstants
-from adaptix.simulated import SimulatedPlant
+from adaptix.sim.dart_world import physics_substeps, skeleton_world
+from adaptix.sim.gait_sampling import sample_gait, swing_intervals
+from adaptix.sim.ground import GroundSettings
+from adaptix.sim.simulated import SimulatedPlant
 
 from . import kernel
 from .description import SOLO12_ACTUATOR, ActuatorConstants
@@ -56,7 +57,7 @@ FRONT = np.array([True, True, False, False])
 class Solo12Settings(GroundSettings):
     """Operating conditions, controller gains and numerics of the simulated Solo-12.
 
-    The ground settings are the core's, the same as UPed's (adaptix.ground.GroundSettings:
+    The ground settings are the core's, the same as UPed's (adaptix.sim.ground.GroundSettings:
     the paper's Sec. 4.1.1 uneven ground, 100 kN/m).
     """
 
@@ -103,9 +104,7 @@ def swing_progress(swing: np.ndarray, period_samples: int) -> tuple[np.ndarray, 
     progress = np.zeros(swing.shape)
     length = np.ones(swing.shape)
     for leg in range(swing.shape[1]):
-        s = swing[:, leg].astype(np.int8)
-        edges = np.flatnonzero(np.diff(np.concatenate(([0], s, [0]))))
-        for start, stop in zip(edges[::2], edges[1::2]):
+        for start, stop in swing_intervals(swing, leg):
             progress[start:stop, leg] = (np.arange(stop - start) + 0.5) / (stop - start)
             length[start:stop, leg] = stop - start
     return progress[period_samples:-period_samples], length[period_samples:-period_samples]
@@ -201,7 +200,7 @@ class Solo12Plant(SimulatedPlant):
         if self._fallen:
             self._fallen = f"fell while standing after reset: {self._fallen}"
 
-    # -- a block (adaptix.simulated.SimulatedPlant.run_block walks it) ---------------------
+    # -- a block (adaptix.sim.simulated.SimulatedPlant.run_block walks it) ---------------------
     def motor_constants(self) -> MotorConstants:
         return MotorConstants(self.actuator.resistance_ohm, self.actuator.torque_constant_nm_per_a,
                               self.actuator.gear_ratio)
@@ -342,16 +341,12 @@ class Solo12Plant(SimulatedPlant):
         period = gait.stride_period_s(values_si)
         margin = int(math.ceil(period / ts)) + 1
         t = ts * np.arange(-margin, n + margin)
-        sweep = _per_sample(gait.targets, t, values_si)
-        sweep_velocity = _per_sample(gait.target_velocities, t, values_si)
+        gait_samples = sample_gait(gait, values_si, t)  # without a swing mask: a leg whose sweep decreases swings
+        sweep, sweep_velocity, swing = gait_samples.targets, gait_samples.velocities, gait_samples.swing
         if sweep.shape != (t.size, 4):
             raise ValueError(
                 f"gait {type(gait).__name__} gives {sweep.shape[1:]} targets per sample; solo12 needs the 4 hip "
                 f"sweeps of a quadruped gait, leg order front_left, front_right, hind_left, hind_right")
-        if hasattr(gait, "swing_mask"):
-            swing = np.asarray(_per_sample(gait.swing_mask, t, values_si), dtype=bool)
-        else:  # a swing leg moves forward: sweep decreasing
-            swing = sweep_velocity < 0
         progress, length = swing_progress(swing, margin)
         inner = slice(margin, margin + n)
         sweep, sweep_velocity, swing = sweep[inner], sweep_velocity[inner], swing[inner]
@@ -454,17 +449,6 @@ class Solo12Plant(SimulatedPlant):
             animation["contacts"].extend((rec[rows, kernel.R_NORMAL:kernel.R_NORMAL + 4] > 0).tolist())
             animation["phase"] = (animation["phase"] + len(rec)) % every
         return rec
-
-
-def _per_sample(function, t: np.ndarray, values_si: Mapping[str, float]) -> np.ndarray:
-    """A gait function over a column of times (the built-in gaits broadcast), else sample by sample."""
-    try:
-        out = np.asarray(function(t[:, None], values_si))
-        if out.ndim == 2 and out.shape[0] == t.size:
-            return out
-    except (ValueError, TypeError):
-        pass
-    return np.array([np.asarray(function(float(ti), values_si)) for ti in t])
 
 
 def _base_z_axis(q: np.ndarray) -> np.ndarray:
