@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 from pathlib import Path
 
 
@@ -52,6 +53,7 @@ def main(args) -> int:
               "the store (configs, results, paths); use the default 127.0.0.1 to keep it to this machine",
               file=sys.stderr)
     print(f"adaptix dashboard: serving {path} read-only at {url_of(sock)} (Ctrl-C stops)", flush=True)
+    threading.Thread(target=app.state.reader.warm, daemon=True).start()
     serve(app, sock)
     return 0
 

@@ -109,6 +109,7 @@ class StoreReader:
         self.path = Path(path)
         self._units_lock = threading.Lock()
         self._described: dict[tuple[str, str], dict[str, Any]] = {}
+        self._aggregate_cache: dict[int, tuple[tuple, dict]] = {}
 
     @contextmanager
     def store(self) -> Iterator[RunStore]:
@@ -132,6 +133,14 @@ class StoreReader:
             parts.append(f"{st.st_size}.{st.st_mtime_ns}" if st and st.st_size else "-")
         return ":".join(parts)
 
+    def warm(self) -> None:
+        """Compute the runs table once (the plugins' parameter units, every experiment's
+        aggregates), so the first page a user opens does not wait for it."""
+        try:
+            self.experiments()
+        except (sqlite3.Error, StoreError, OSError):
+            pass  # the page's own request reports it
+
     # -- the runs table -----------------------------------------------------------
 
     def experiments(self) -> list[dict[str, Any]]:
@@ -140,7 +149,7 @@ class StoreReader:
         told cost (for a batch, the mean over its runs of each run's last block)."""
         with self.store() as store:
             listed = store.list_experiments()
-            per_unit = _unit_aggregates(store.connection)
+            per_unit = self._aggregates(store.connection, listed)
             sweep_best = dict(store.connection.execute(
                 "SELECT experiment_id, MIN(json_extract(result_json, '$.mean_cost')) FROM work_units"
                 " WHERE status = 'complete' AND experiment_id IN (SELECT id FROM experiments WHERE kind = 'sweep')"
@@ -168,6 +177,27 @@ class StoreReader:
                 "created_at": e["created_at"], "updated_at": e["updated_at"],
             })
         return out
+
+    def _aggregates(self, conn: sqlite3.Connection, listed: list[dict[str, Any]]) -> dict[int, dict]:
+        """Per experiment, :func:`unit_aggregates`, recomputed only for the experiments whose
+        counts or status changed since the last call (a unit's blocks are written whole, in one
+        transaction, so an experiment whose counts stand still has the same blocks)."""
+        keys = {e["id"]: (e["block_rows"], e["units_complete"], e["units_failed"], e["units_running"],
+                          e["status"], e["updated_at"]) for e in listed}
+        with self._units_lock:
+            stale = [i for i, key in keys.items() if self._aggregate_cache.get(i, (None,))[0] != key]
+        if len(stale) > 50:  # one pass over every block beats many small ones
+            fresh = unit_aggregates(conn)
+        else:
+            fresh = {}
+            for exp_id in stale:
+                fresh.update(unit_aggregates(conn, exp_id))
+        with self._units_lock:
+            for exp_id in stale:
+                self._aggregate_cache[exp_id] = (keys[exp_id], fresh.get(exp_id, {}))
+            for gone in set(self._aggregate_cache) - set(keys):
+                del self._aggregate_cache[gone]
+            return {i: self._aggregate_cache[i][1] for i in keys}
 
     # -- one experiment -------------------------------------------------------------
 
@@ -309,19 +339,19 @@ def _describe_components(plant: str, gait: str) -> dict[str, Any]:
     return out
 
 
-def _unit_aggregates(conn: sqlite3.Connection) -> dict[int, dict[str, tuple[int, float | None, float | None]]]:
-    """experiment -> unit -> (told blocks, lowest told cost, told cost of the last told block)."""
-    out: dict[int, dict[str, list]] = {}
-    for exp_id, key, count, best in conn.execute(
-            "SELECT experiment_id, unit_key, COUNT(told_cost), MIN(told_cost) FROM blocks"
-            " GROUP BY experiment_id, unit_key"):
-        out.setdefault(exp_id, {})[key] = [count, best, None]
-    # SQLite takes a bare column of a MAX() aggregate from the row that holds the maximum
-    for exp_id, key, _, final in conn.execute(
-            "SELECT experiment_id, unit_key, MAX(block * 65536 + attempt), told_cost FROM blocks"
-            " WHERE told_cost IS NOT NULL GROUP BY experiment_id, unit_key"):
-        out[exp_id][key][2] = final
-    return {e: {k: tuple(v) for k, v in units.items()} for e, units in out.items()}
+def unit_aggregates(conn: sqlite3.Connection, exp_id: int | None = None) -> dict[int, dict[str, tuple]]:
+    """experiment -> unit -> (told blocks, lowest told cost, told cost of the last told block),
+    for every experiment or one; one pass over the blocks (the last told block through the index)."""
+    where, params = ("", ()) if exp_id is None else ("WHERE b.experiment_id = ?", (exp_id,))
+    out: dict[int, dict[str, tuple]] = {}
+    for exp, key, count, best, final in conn.execute(
+            "SELECT experiment_id, unit_key, COUNT(told_cost), MIN(told_cost),"
+            " (SELECT told_cost FROM blocks last WHERE last.experiment_id = b.experiment_id"
+            "  AND last.unit_key = b.unit_key AND last.told_cost IS NOT NULL"
+            "  ORDER BY last.block DESC, last.attempt DESC LIMIT 1)"
+            f" FROM blocks b {where} GROUP BY experiment_id, unit_key", params):
+        out.setdefault(exp, {})[key] = (count, best, final)
+    return out
 
 
 def _is_live_run(e: dict[str, Any]) -> bool:

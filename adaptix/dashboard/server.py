@@ -4,6 +4,7 @@ Routes (every one a GET; there is no route that writes):
 
 - ``/``: the page; ``/static/...``: its script and style sheet, and plotly.js
   from the installed ``plotly`` package (no CDN, no font service);
+- ``/api/version``: a token that changes whenever a writer commits to the store;
 - ``/api/experiments?version=V``: the runs table (``{"unchanged": true}`` when
   the store has not changed since version ``V``, so polling is cheap);
 - ``/api/experiments/{id}``: one experiment's config, provenance, units and,
@@ -99,6 +100,9 @@ def create_app(store_path: str | Path) -> Starlette:
         rows = await run_in_threadpool(reader.experiments)
         return _JSON({"store": str(reader.path.resolve()), "version": version, "experiments": rows})
 
+    async def version(request: Request) -> Response:
+        return _JSON({"version": reader.version()})
+
     @_guarded
     async def experiment(request: Request) -> Response:
         return _JSON(await run_in_threadpool(reader.experiment, exp_id(request)))
@@ -132,6 +136,7 @@ def create_app(store_path: str | Path) -> Starlette:
         Route("/", page),
         Route("/static/plotly.min.js", plotly_js),
         Mount("/static", StaticFiles(directory=str(STATIC)), name="static"),
+        Route("/api/version", version),
         Route("/api/experiments", experiments),
         Route("/api/experiments/{exp_id:int}", experiment),
         Route("/api/experiments/{exp_id:int}/blocks", blocks),

@@ -53,9 +53,18 @@ def test_the_runs_table_lists_every_experiment_with_its_numbers(client, store_pa
     assert sweep["conditions"] == "cost_noise_std=0"  # the landscape's default noise is 0.005
 
 
-def test_an_unchanged_store_answers_unchanged(client):
+def test_an_unchanged_store_answers_unchanged_and_a_commit_changes_the_version(client, store_path, tmp_path):
     version = client.get("/api/experiments").json()["version"]
+    assert client.get("/api/version").json() == {"version": version}
     assert client.get(f"/api/experiments?version={version}").json() == {"unchanged": True, "version": version}
+    copy = tmp_path / "copy.db"
+    shutil.copy(store_path, copy)
+    with TestClient(create_app(copy)) as c:
+        before = c.get("/api/version").json()["version"]
+        with RunStore(copy) as store:
+            store.set_status(1, "interrupted")
+            assert c.get("/api/version").json()["version"] != before
+        assert c.get("/api/experiments").json()["experiments"][0]["status"] == "interrupted"
 
 
 def test_blocks_after_gives_only_the_blocks_the_page_lacks(client, store_path):

@@ -1,5 +1,5 @@
 // adaptix dashboard: the runs table, one experiment, an overlay; polls the read-only JSON API.
-// Plots are plotly.js (served from the installed plotly package). Every Plotly.react call keeps
+// Plots are plotly.js (served from the installed plotly package, loaded on first use). Every Plotly.react call keeps
 // a constant layout.uirevision per view, so a user's zoom survives the refreshes.
 "use strict";
 
@@ -116,6 +116,20 @@ function unitLabel(name, units) {
   return unit ? `${name} (${unit})` : name;
 }
 
+// plotly.js (4.8 MB) loads when a view first draws, so the runs table does not wait for it.
+let plotlyLoading = null;
+function ensurePlotly() {
+  if (!plotlyLoading) {
+    plotlyLoading = new Promise((resolve, reject) => {
+      const script = el("script", {src: "/static/plotly.min.js"});
+      script.onload = () => { performance.mark("plotly-loaded"); resolve(); };
+      script.onerror = () => { plotlyLoading = null; reject(new Error("plotly.js did not load")); };
+      document.head.append(script);
+    });
+  }
+  return plotlyLoading;
+}
+
 // --------------------------------------------------------------- routing
 
 function parseRoute() {
@@ -130,9 +144,11 @@ function show(view) {
 }
 
 function onRoute() {
+  performance.mark("route");
   state.route = parseRoute();
   state.exp = null;
   state.series = null;
+  state.viewVersion = null;
   const {view} = state.route;
   show(view);
   if (view === "exp") { $("#view-exp").replaceChildren(el("h2", {text: `experiment ${state.route.id}`})); }
@@ -140,20 +156,34 @@ function onRoute() {
   refresh(true);
 }
 
+// One refresh at a time: a refresh asked for while one runs (a new route, the timer) runs after it.
 async function refresh(force = false) {
-  if (state.busy && !force) return;
+  if (state.busy) { state.again = state.again || force; return; }
   state.busy = true;
   try {
     const {view} = state.route;
     if (view === "runs") await refreshRuns();
-    else if (view === "exp") await refreshExperiment();
-    else if (view === "overlay") await refreshOverlay();
+    else if (await storeChanged(force)) {
+      if (view === "exp") await refreshExperiment();
+      else if (view === "overlay") await refreshOverlay();
+    }
     setLive(`live · ${new Date().toLocaleTimeString()}`);
   } catch (error) {
     setLive(`cannot reach the store: ${error.message}`, true);
   } finally {
     state.busy = false;
   }
+  if (state.again) { state.again = false; refresh(true); }
+}
+
+// A view is redrawn only when a writer committed to the store since it was drawn, or while a
+// live run's blocks come from its folder (which the store's version does not see).
+async function storeChanged(force) {
+  const {version} = await getJSON("/api/version");
+  const live = state.exp && state.exp.kind === "run" && state.exp.status === "running"; // its folder may grow
+  if (!force && !live && version === state.viewVersion) return false;
+  state.viewVersion = version;
+  return true;
 }
 
 // ------------------------------------------------------------ the runs table
@@ -195,6 +225,8 @@ function renderRuns() {
   const tbody = $("#runs-table tbody");
   tbody.innerHTML = state.runs.map(runRow).join("");
   applyFilter();
+  performance.mark("runs-table-drawn"); // bench/bench_dashboard.py reads these marks
+  setTimeout(() => ensurePlotly().catch(() => {}), 0); // while the user reads the table; a view retries
 }
 
 function applyFilter() {
@@ -212,6 +244,7 @@ function applyFilter() {
 // --------------------------------------------------------- one experiment
 
 async function refreshExperiment() {
+  await ensurePlotly();
   const {id} = state.route;
   const root = $("#view-exp");
   const route = state.route;
@@ -300,12 +333,15 @@ async function refreshUnit(exp, unit) {
   const key = `${exp.id}/${unit}`;
   if (!state.series || state.series.key !== key) state.series = {key, blocks: [], after: 0};
   const s = state.series;
-  const body = await getJSON(`/api/experiments/${exp.id}/blocks?unit=${encodeURIComponent(unit)}&after=${s.after}`);
+  const after = s.after;
+  const body = await getJSON(`/api/experiments/${exp.id}/blocks?unit=${encodeURIComponent(unit)}&after=${after}`);
   if (state.series !== s) return; // another view or unit since
+  if (!body.blocks.length && s.drawn === body.source) return; // nothing new to draw
   // the page asks only for blocks after the last one told; a retried block's attempts come together
-  s.blocks = s.blocks.filter(b => b.block <= s.after).concat(body.blocks);
+  s.blocks = s.blocks.filter(b => b.block <= after).concat(body.blocks);
   const told = s.blocks.filter(b => b.told_cost !== null);
   if (told.length) s.after = told[told.length - 1].block;
+  s.drawn = body.source;
   drawUnit(exp, s.blocks, told, body.source);
 }
 
@@ -321,6 +357,7 @@ function drawUnit(exp, blocks, told, source) {
     {x: dx, y: dy, name: "told cost", mode: "lines+markers", marker: {size: 4}, line: {width: 1}},
     {x: dx, y: dm, name: `moving mean (${MOVING_MEAN_BLOCKS} blocks)`, mode: "lines", line: {width: 2}},
   ], costAxis(layout(`${told.length} blocks${thinned}${live}`, "cost", `cost-${exp.id}-${state.logCost}`)), PLOT_CONFIG);
+  performance.mark("cost-plot-drawn");
 
   const paramPanel = document.getElementById("panel-params");
   const names = told.length ? Object.keys(told[0].values) : [];
@@ -490,6 +527,7 @@ function drawConfig(exp) {
 // ----------------------------------------------------------------- overlay
 
 async function refreshOverlay() {
+  await ensurePlotly();
   const route = state.route;
   const root = $("#view-overlay");
   if (!root.childElementCount) {
@@ -561,6 +599,7 @@ function start() {
   log.addEventListener("change", () => {
     state.logCost = log.checked;
     localStorage.setItem("adaptix.logCost", log.checked ? "1" : "0");
+    if (state.series) state.series.drawn = null; // redraw the same blocks on the new axis
     refresh(true);
   });
   window.addEventListener("hashchange", onRoute);
