@@ -368,6 +368,10 @@ class LoopbackServer:
         specs = list(self.plant.parameters())
         if self.plant.requires_gait:
             factory = resolve_factory(self.spec.gaits.get(message.gait, message.gait))
+            # A wire name the spec does not map is an import path from the host: only a Gait class is
+            # built from it, never just any callable it names.
+            if message.gait not in self.spec.gaits and not (isinstance(factory, type) and issubclass(factory, Gait)):
+                raise ValueError(f"gait {message.gait!r} names no Gait class")
             gait = factory(message.gait_settings)
             specs += list(gait.parameters())
         space = ParameterSpace(specs)
