@@ -62,10 +62,10 @@ def _guarded(handler):
             return await handler(request)
         except (KeyError, StoreError) as exc:
             return _error(404, str(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc))
+        except (sqlite3.DatabaseError, json.JSONDecodeError) as exc:  # damaged while served
+            return _error(500, f"the store could not be read ({exc})")
         except ValueError as exc:
             return _error(400, str(exc))
-        except sqlite3.DatabaseError as exc:
-            return _error(500, f"the store could not be read ({exc})")
     return wrapped
 
 

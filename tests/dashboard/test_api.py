@@ -128,6 +128,20 @@ def test_bad_requests_answer_with_an_error_that_says_why(client, url, status, me
     assert response.status_code == status and message in response.json()["error"]
 
 
+def test_an_experiment_damaged_while_served_is_that_requests_error_only(store_path, tmp_path):
+    copy = tmp_path / "copy.db"
+    shutil.copy(store_path, copy)
+    with TestClient(create_app(copy)) as c:
+        conn = sqlite3.connect(copy)
+        conn.execute("UPDATE work_units SET result_json = '{\"costs\": [0.3,' WHERE experiment_id = 3")
+        conn.commit()
+        conn.close()
+        response = c.get("/api/experiments/3/band")
+        assert response.status_code == 500 and "the store could not be read" in response.json()["error"]
+        assert c.get("/api/experiments").status_code == 200
+        assert len(c.get("/api/experiments/3/blocks?unit=run=0001").json()["blocks"]) == BATCH_BLOCKS
+
+
 def test_there_is_no_route_that_writes(client):
     for route in client.app.routes:
         assert getattr(route, "methods", {"GET", "HEAD"}) <= {"GET", "HEAD"}, route.path

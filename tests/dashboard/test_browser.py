@@ -120,6 +120,10 @@ def test_a_runs_cost_plot_has_a_point_per_block_and_the_views_draw(page):
     assert driver.execute_script("return document.getElementById('param-plot-0').layout.title.text") == \
         "stride_angle (deg)"
     shot("run")
+    driver.find_element(By.ID, "log-cost").click()
+    wait(driver, lambda d: d.execute_script("return document.getElementById('cost-plot').layout.yaxis.type")
+         == "log", "the log-scale box left the cost axis linear")
+    driver.find_element(By.ID, "log-cost").click()
     driver.get(url + "#/exp/2")
     wait(driver, lambda d: points(d, "sweep-plot", 1) == 1, "the sweep's heat map never marked its minimum")
     assert points(driver, "sweep-plot", 2) == 1  # the other local minimum
@@ -147,6 +151,9 @@ def test_a_run_started_while_the_page_is_open_appears_and_grows(page, tmp_path):
         writer.append(r)
         writer.sync()
         wait(driver, lambda d: points(d, "cost-plot") == n, f"block {n} never reached the plot")
+        if n == 2:  # the user zooms in: the zoom holds while the curve grows (plotly's uirevision)
+            driver.execute_script("Plotly.relayout('cost-plot', {'xaxis.range': [1.5, 2.5]})")
+    assert driver.execute_script("return document.getElementById('cost-plot').layout.xaxis.range") == [1.5, 2.5]
     writer.close()
     shot("live-run")
     with RunStore(path) as store:  # the run ends: its blocks move to the store, the page keeps them
@@ -170,3 +177,23 @@ def test_the_csv_download_is_the_stores_export(page, downloads):
     target = downloads / f"experiment-{exp_id}-blocks.csv"
     wait(driver, lambda d: target.exists() and target.stat().st_size > 0, "the download never arrived")
     assert target.read_text() == expected.getvalue()
+
+
+def test_a_panel_that_cannot_be_read_shows_its_error_and_the_rest_works(page):
+    import sqlite3
+
+    driver, url, path, shot = page
+    with RunStore(path) as store:
+        exp_id = write_batch(store, runs=2, blocks=5)
+    conn = sqlite3.connect(path)  # another process damages this batch's results while the page is open
+    conn.execute("UPDATE work_units SET result_json = '{\"costs\": [' WHERE experiment_id = ?", (exp_id,))
+    conn.commit()
+    conn.close()
+    driver.get(url + f"#/exp/{exp_id}")
+    error = wait(driver, lambda d: d.find_element(By.CSS_SELECTOR, "#panel-band .panel-error").text,
+                 "the band's panel showed no error")
+    assert error.startswith("cannot show this: the store could not be read")
+    assert driver.find_elements(By.CSS_SELECTOR, "#units-table tr")  # the units panel still works
+    shot("damaged-panel")
+    driver.get_log("browser")  # the failed request's 500 is this test's point, not a page error
+
