@@ -203,15 +203,19 @@ class StoreReader:
 
     def experiment(self, exp_id: int) -> dict[str, Any]:
         """Config, provenance, statistics and units of one experiment, the units
-        of its parameters, and for a sweep its grid with the local minima."""
+        of its parameters; for a sweep its grid with the local minima, for a run the
+        newest sweep of its landscape (``on_sweep``), on which the page draws its path."""
         with self.store() as store:
             e = store.experiment(exp_id)
             units = store.units(exp_id)
             results = store.results(exp_id) if e["kind"] in ("sweep", "compare") else {}
-        run = run_config(e)
+            run = run_config(e)
+            on_sweep = self._matching_sweep(store, run) if e["kind"] in ("run", "montecarlo", "compare") else None
         out = {**e, "units": units, "adapter": adapter_label(e), "conditions": self.conditions(run),
                "units_planned": planned_units(e), "parameters": self.parameter_units(run),
                "live_source": "folder" if _is_live_run(e) and self._folder_rows(e) is not None else "store"}
+        if on_sweep is not None:
+            out["on_sweep"] = on_sweep  # the run's path is drawn on its heat map (Figure 4)
         if e["kind"] == "sweep":
             out["sweep"] = sweep_grid(e["config"], results)
         if e["kind"] == "compare" and e["status"] == "complete" and e["statistics"]:
@@ -293,16 +297,34 @@ class StoreReader:
     def conditions(self, run: dict[str, Any]) -> str:
         """The plant's and gait's settings that differ from their defaults, and the
         schedule's length: what tells two runs of one plant apart."""
+        return ", ".join(text for _, text in self._condition_parts(run))
+
+    def _condition_parts(self, run: dict[str, Any]) -> list[tuple[str, str]]:
         defaults = self._describe(run)
         parts = []
         for kind in ("plant", "gait"):
             base = defaults.get(f"{kind}_settings", {})
             for key, value in sorted((run.get(f"{kind}_settings") or {}).items()):
                 if key not in base or base[key] != value:
-                    parts.append(f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}")
+                    parts.append((key, f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}"))
         if run.get("schedule"):
-            parts.append(f"schedule: {len(run['schedule'])} change(s)")
-        return ", ".join(parts)
+            parts.append(("schedule", f"schedule: {len(run['schedule'])} change(s)"))
+        return parts
+
+    def _landscape_key(self, run: dict[str, Any]) -> tuple:
+        # a sweep measures without noise: two configs that differ only in noise walk one landscape
+        return (run.get("plant"), run.get("gait"),
+                tuple(text for key, text in self._condition_parts(run) if "noise" not in key))
+
+    def _matching_sweep(self, store: RunStore, run: dict[str, Any]) -> dict[str, Any] | None:
+        """The newest complete sweep of the run's plant, gait and conditions (noise aside), with its grid."""
+        want = self._landscape_key(run)
+        for (sweep_id,) in store.connection.execute(
+                "SELECT id FROM experiments WHERE kind = 'sweep' AND status = 'complete' ORDER BY id DESC"):
+            sweep = store.experiment(sweep_id)
+            if "axes" in sweep["config"] and self._landscape_key(run_config(sweep)) == want:
+                return {"id": sweep_id, "name": sweep["name"], **sweep_grid(sweep["config"], store.results(sweep_id))}
+        return None
 
     def parameter_units(self, run: dict[str, Any]) -> dict[str, str]:
         """Working unit of each parameter of the run's plant and gait ("" when the plugin is not installed)."""

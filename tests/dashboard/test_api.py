@@ -84,6 +84,9 @@ def test_one_experiment_has_its_config_units_and_parameter_units(client):
     assert run["parameters"] == {"stride_angle": "deg", "touchdown_pressure": "1e5 Pa"}
     assert run["versions"]["adaptix"] and [u["unit_key"] for u in run["units"]] == ["run"]
     assert run["live_source"] == "store"
+    # the sweep of its landscape (noise aside: a sweep measures without it), for its path (Figure 4)
+    assert run["on_sweep"]["id"] == 2 and run["on_sweep"]["minima"][0]["stride_angle"] == 15.0
+    assert "on_sweep" not in client.get("/api/experiments/2").json()
 
 
 def test_a_sweep_has_its_grid_and_both_minima(client):

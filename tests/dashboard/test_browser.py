@@ -119,6 +119,7 @@ def test_a_runs_cost_plot_has_a_point_per_block_and_the_views_draw(page):
     assert points(driver, "cost-plot", 1) == RUN_BLOCKS  # the moving mean
     assert driver.execute_script("return document.getElementById('param-plot-0').layout.title.text") == \
         "stride_angle (deg)"
+    wait(driver, lambda d: points(d, "path-plot", 3) == RUN_BLOCKS, "the run's path never reached the sweep's map")
     shot("run")
     driver.find_element(By.ID, "log-cost").click()
     wait(driver, lambda d: d.execute_script("return document.getElementById('cost-plot').layout.yaxis.type")

@@ -368,6 +368,8 @@ function drawUnit(exp, blocks, told, source) {
     ], layout(unitLabel(name, exp.parameters), unitLabel(name, exp.parameters), `param-${exp.id}-${name}`), PLOT_CONFIG);
   });
 
+  if (exp.on_sweep) drawPath(exp, told);
+
   // Eq. 5's parts of the motors' average power, where the plant recorded them (extras in W), then the other extras
   const extras = [...new Set(blocks.flatMap(b => Object.keys(b.extras || {})))];
   const power = extras.filter(k => k.endsWith("_w"));
@@ -385,12 +387,16 @@ function drawUnit(exp, blocks, told, source) {
 }
 
 function drawSweep(exp) {
-  const sweep = exp.sweep;
+  const div = plotDiv(document.getElementById("panel-sweep"), "sweep-plot");
+  drawGrid(div, exp.sweep, exp.parameters, `sweep-${exp.id}`);
+}
+
+// A sweep's mean cost over its grid with the global and local minima marked (Figure 3), plus
+// `extra` traces drawn over it (a run's path: Figure 4).
+function drawGrid(div, sweep, units, uirevision, extra = []) {
   const names = Object.keys(sweep.axes);
-  const node = document.getElementById("panel-sweep");
-  const div = plotDiv(node, "sweep-plot");
   div.style.height = "460px";
-  const axisTitle = name => unitLabel(name, exp.parameters);
+  const axisTitle = name => unitLabel(name, units);
   const z = sweep.mean_cost;
   const global = sweep.minima.slice(0, 1), local = sweep.minima.slice(1);
   const title = `${sweep.done} of ${z.length} points done; ${sweep.minima.length} local minima`;
@@ -402,7 +408,7 @@ function drawSweep(exp) {
        marker: {symbol: "star", size: 14, color: "#d62728"}},
       {x: local.map(m => m[names[0]]), y: local.map(m => m.cost), mode: "markers", name: "local minimum",
        marker: {symbol: "circle-open", size: 12, color: "#d62728"}},
-    ], costAxis(layout(title, "mean cost", `sweep-${exp.id}-${state.logCost}`, {xaxis: {title: {text: axisTitle(names[0])}}})),
+    ], costAxis(layout(title, "mean cost", `${uirevision}-${state.logCost}`, {xaxis: {title: {text: axisTitle(names[0])}}})),
     PLOT_CONFIG);
     return;
   }
@@ -425,8 +431,28 @@ function drawSweep(exp) {
      marker: {symbol: "star", size: 16, color: "#ff2d2d", line: {color: "#fff", width: 1}}},
     {x: local.map(m => m[names[0]]), y: local.map(m => m[names[1]]), mode: "markers", name: "local minimum",
      marker: {symbol: "circle-open", size: 13, color: "#ff2d2d", line: {width: 2}}},
-  ], layout(title + reduced, axisTitle(names[1]), `sweep-${exp.id}`, {xaxis: {title: {text: axisTitle(names[0])}}}),
+    ...extra,
+  ], layout(title + reduced, axisTitle(names[1]), uirevision, {xaxis: {title: {text: axisTitle(names[0])}}}),
   PLOT_CONFIG);
+}
+
+// The run's parameters block by block over the sweep of its landscape (Figure 4).
+function drawPath(exp, told) {
+  const sweep = exp.on_sweep;
+  const names = Object.keys(sweep.axes);
+  if (names.length < 2 || !told.length || !names.slice(0, 2).every(n => n in told[0].values)) return;
+  let node = document.getElementById("panel-path");
+  if (!node) {
+    node = panel("panel-path", `The run's path on sweep ${sweep.id}'s heat map (Figure 4)`, {wide: true});
+    $("#exp-panels").insertBefore(node, document.getElementById("panel-stats"));
+  }
+  const [x, y] = thin(told.map(b => b.values[names[0]]), told.map(b => b.values[names[1]]));
+  drawGrid(plotDiv(node, "path-plot"), sweep, exp.parameters, `path-${exp.id}`, [
+    {x, y, mode: "lines", name: "the run, block by block", line: {color: "#fff", width: 1.5}},
+    {x: x.slice(0, 1), y: y.slice(0, 1), mode: "markers", name: "block 1", marker: {color: "#fff", size: 9, symbol: "square"}},
+    {x: x.slice(-1), y: y.slice(-1), mode: "markers", name: `block ${told[told.length - 1].block}`,
+     marker: {color: "#ffb000", size: 11, symbol: "diamond"}},
+  ]);
 }
 
 function bandTraces(group, color, series) {
