@@ -9,7 +9,7 @@ from .adapters.nevergrad_peer import NevergradAdapter
 from .adapters.sgd import CyclicSGD, SignSGD
 from .adapters.spsa import SPSA
 from .adapters.tracking import TrackingSPSA
-from .bench import bench_ask_tell
+from .experiments.bench import bench_ask_tell
 from .hooks import hookimpl
 from .landscape import LandscapePlant
 from .landscape_suite import (CliffLandscapePlant, CyclingLandscapePlant, DriftingLandscapePlant, MovingLandscapePlant,

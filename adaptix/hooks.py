@@ -16,7 +16,9 @@ is a factory (``Plant``, ``Gait`` and ``CostMetric`` subclasses all do).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
 import pluggy
@@ -26,7 +28,6 @@ if TYPE_CHECKING:  # the interfaces import nothing from here; the names are for 
     from .metrics import CostMetric
     from .parameters import ParameterSpace
     from .plant import Gait, Plant
-    from .experiments.paper import PaperConditions
 
 PROJECT = "adaptix"
 
@@ -53,6 +54,41 @@ class MetricFactory(Protocol):
 
 class AdapterFactory(Protocol):
     def __call__(self, space: ParameterSpace, options: Mapping[str, Any] | None, seed: int, /) -> Adapter: ...
+
+
+@dataclass(frozen=True)
+class SettingsChange:
+    """Plant and gait settings to set (each plugin's own names and units)."""
+
+    plant_settings: dict[str, Any] = field(default_factory=dict)
+    gait_settings: dict[str, Any] = field(default_factory=dict)
+
+
+class PaperConditions(ABC):
+    """How the paper's experiments map onto one plant: which of its parameters
+    are r and P_td, and which settings give an operating condition of Table 2.
+
+    A plugin provides one per plant through the ``adaptix_reproductions``
+    hook, so ``adaptix reproduce`` knows no robot by name.
+    """
+
+    #: The adapted parameter playing the stride angle r (working unit deg).
+    stride_angle: str = "stride_angle"
+    #: The adapted parameter playing the touchdown pressure P_td (working unit 1e5 Pa).
+    touchdown_pressure: str = "touchdown_pressure"
+    #: What the report says the numbers were measured on.
+    description: str = "a simulation"
+    #: Where the plant's model choices behind departures from the paper are explained (the report links it).
+    model_notes: str = ""
+
+    @abstractmethod
+    def condition(self, slope_deg: float, omega_deg_s: float, k_gnd_kn_m: float) -> SettingsChange:
+        """The settings of one Table 2 condition: ground slope (deg), hip angular
+        velocity (deg/s) and ground stiffness (kN/m)."""
+
+    @abstractmethod
+    def speed(self, omega_deg_s: float) -> SettingsChange:
+        """The settings that change the hip angular velocity alone (Table 3's schedule step)."""
 
 
 #: A benchmark prints its figures; it takes no arguments (``adaptix bench NAME`` runs it).

@@ -166,7 +166,7 @@ class Gait(ABC):
         """Check that this gait can drive a plant with ``layout`` and adopt its leg order.
 
         Raises :class:`GaitMismatchError` saying what does not fit. A plant calls it
-        before walking; :func:`adaptix.config.resolve` calls it before the first block.
+        before walking; :func:`adaptix.runs.resolve.resolve` calls it before the first block.
         """
         if layout is self._layout and layout is not None:
             return
@@ -279,7 +279,7 @@ class Plant(ABC):
     def safe_bounds(self) -> Mapping[str, tuple[float, float]]:
         """Hard limits ``{name: (lower, upper)}`` in working units that no adapted
         range may exceed: a robot's safety envelope. Checked when a config is
-        resolved (:func:`adaptix.config.resolve`); empty for a simulation."""
+        resolved (:func:`adaptix.runs.resolve.resolve`); empty for a simulation."""
         return {}
 
     def robot_figures(self) -> RobotFigures | None:

@@ -160,9 +160,10 @@ def _distribution_label(dist: md.Distribution | None) -> str:
 def _name_and_version(dist: md.Distribution | None) -> tuple[str, str]:
     """(name, version) of a plugin's distribution; the built-in plugin's is adaptix's own."""
     if dist is None:
-        from . import __version__
-
-        return SHIPPED_DISTRIBUTIONS[0], __version__
+        try:  # read from the metadata, as adaptix.__version__ is (the package imports this module)
+            return SHIPPED_DISTRIBUTIONS[0], md.version(SHIPPED_DISTRIBUTIONS[0])
+        except md.PackageNotFoundError:  # a source tree without install
+            return SHIPPED_DISTRIBUTIONS[0], "0.0.0"
     return str(dist.metadata["Name"]), str(dist.version)
 
 
@@ -322,9 +323,7 @@ def _collect(pm: pluggy.PluginManager, registry: Registry, origin: dict) -> None
 def _wrong_type(kind: str, factory: object) -> str:
     """Why ``factory`` cannot be a ``kind`` entry ("" when it can): the hook specs' types, checked."""
     if kind == "reproductions":
-        from .experiments.paper import PaperConditions
-
-        return "" if isinstance(factory, PaperConditions) else "expected a PaperConditions instance"
+        return "" if isinstance(factory, hooks.PaperConditions) else "expected a PaperConditions instance"
     return "" if callable(factory) else "expected a callable factory"
 
 

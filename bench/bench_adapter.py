@@ -3,7 +3,7 @@ tracking-spsa, then of each installed peer over one 300-block run.
 
 Run: python bench/bench_adapter.py   (same figures as `adaptix bench adapter`)
 """
-from adaptix.bench import bench_ask_tell
+from adaptix.experiments.bench import bench_ask_tell
 
 if __name__ == "__main__":
     bench_ask_tell()

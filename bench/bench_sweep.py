@@ -14,11 +14,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from adaptix.config import RunConfig
-from adaptix.execution import make_executor
 from adaptix.experiments.runner import ExperimentContext, run_sweep
 from adaptix.experiments.sweep import GridAxis
-from adaptix.store import RunStore
+from adaptix.runs.config import RunConfig
+from adaptix.runs.execution import make_executor
+from adaptix.runs.store import RunStore
 
 
 def _warm_worker(plant: str) -> int:

@@ -20,7 +20,7 @@ import argparse
 
 import numpy as np
 
-from adaptix.store import RunStore
+from adaptix.runs.store import RunStore
 
 #: the knee sweep's minimum at (15 deg, 3e5 Pa): 50 N m/rad, rest 0 deg (docs/knee.md, section 1)
 SWEEP_MINIMUM = 0.157

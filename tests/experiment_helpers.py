@@ -15,10 +15,11 @@ import sys
 import time
 from pathlib import Path
 
-from adaptix.config import RunConfig, resolve
-from adaptix.execution import UnitResult, make_executor, run_units
-from adaptix.loop import run_online
-from adaptix.store import RunStore
+from adaptix.runs.config import RunConfig
+from adaptix.runs.execution import UnitResult, make_executor, run_units
+from adaptix.runs.loop import run_online
+from adaptix.runs.resolve import resolve
+from adaptix.runs.store import RunStore
 
 EXPERIMENT_NAME = "kill-test"
 

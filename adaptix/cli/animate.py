@@ -40,9 +40,10 @@ def replay_block(run_dir: Path, block: int, fps: float) -> tuple[dict, float, fl
     import json
     import math
 
-    from ..config import RunConfig, resolve
-    from ..loop import run_online
-    from ..runio import read_blocks_csv
+    from ..runs.config import RunConfig
+    from ..runs.loop import run_online
+    from ..runs.resolve import resolve
+    from ..runs.runio import read_blocks_csv
 
     summary = json.loads((run_dir / "summary.json").read_text())
     _check_block(summary, run_dir, block)
@@ -70,7 +71,7 @@ def main(args) -> int:
     import json
 
     from ..animation import TrajectoryError, animate, frame_png, load_trajectory, save_trajectory, trajectory_path
-    from ..config import ConfigError
+    from ..runs.config import ConfigError
     from .common import err
 
     run: Path = args.run

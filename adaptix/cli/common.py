@@ -11,6 +11,10 @@ from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+# the grammar of --set and the signal's exit code belong to the run machinery; imported here for one release
+from ..runs.config import parse_set
+from ..runs.signals import exit_code_of_signal  # noqa: F401
+
 err = Console(stderr=True, highlight=False, soft_wrap=True)  # messages keep their lines: paths are not cut
 
 #: Exit codes of every command (docs/reliability.md).
@@ -23,14 +27,6 @@ EXIT_OUTPUT = 74  # output could not be written during the run (full disk, unwri
 DEFAULT_STORE = Path("adaptix-runs") / "adaptix.db"
 
 
-def exit_code_of_signal(exc_or_signum) -> int:
-    """128 + the signal that ended the command: 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP."""
-    from ..run import signal_number
-
-    signum = exc_or_signum if isinstance(exc_or_signum, int) else signal_number(exc_or_signum)
-    return 128 + int(signum)
-
-
 def add_store_options(g, default: Path = DEFAULT_STORE) -> None:
     g.add_argument("--store", type=Path, default=None,
                    help=f"run store (SQLite; default: $ADAPTIX_STORE or {default})")
@@ -39,7 +35,7 @@ def add_store_options(g, default: Path = DEFAULT_STORE) -> None:
 
 
 def store_path(args) -> Path:
-    from ..store import default_store_path
+    from ..runs.store import default_store_path
 
     return args.store if args.store is not None else default_store_path()
 
@@ -53,7 +49,7 @@ def fail(command: str, message: object) -> None:
 
 def config_default(name: str) -> str:
     """A run-config field's default, for --help (flags left out keep the config file's value)."""
-    from ..config import RunConfig
+    from ..runs.config import RunConfig
 
     return str(RunConfig.model_fields[name].default)
 
@@ -73,22 +69,6 @@ def add_run_options(p: argparse.ArgumentParser, *, adapter: bool = True) -> None
     p.add_argument("--adapt", metavar="NAME,NAME", help="the adapted parameters in update order, e.g. "
                    "stride_angle,touchdown_pressure (default: the gait's then the plant's defaults; "
                    "adaptix plugins NAME lists a plant's or gait's parameters)")
-
-
-def parse_set(text: str, flag: str = "--set", example: str = "plant_settings.slope_deg=6") -> tuple[str, object]:
-    """``plant_settings.slope_deg=6`` -> ("plant_settings.slope_deg", 6); the value is read as a TOML
-    value (numbers, true/false, [lists], "strings"), else taken as a bare string (``gait=bound``).
-    The one KEY=VALUE grammar of every command and script; ``flag`` and ``example`` word its error."""
-    import tomllib
-
-    key, sep, value = text.partition("=")
-    key = key.strip()
-    if not sep or not key or any(not part for part in key.split(".")):
-        raise ValueError(f"{flag} {text!r}: expected KEY=VALUE, e.g. {example}")
-    try:
-        return key, tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        return key, value.strip()
 
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
@@ -130,9 +110,9 @@ RESULT_FILES = {
 
 def out_dir(args, kind: str) -> Path:
     """The command's output folder, checked before any work (see
-    :func:`adaptix.run.check_out_dir`); the default is a new folder, created
+    :func:`adaptix.runs.run.check_out_dir`); the default is a new folder, created
     here, so two commands started in the same second get two."""
-    from ..run import check_out_dir
+    from ..runs.run import check_out_dir
 
     if args.out is not None:
         check_out_dir(args.out, overwrite=getattr(args, "overwrite", False) or getattr(args, "resume", False),
@@ -170,28 +150,13 @@ def progress_bars(quiet: bool):
 
 @contextlib.contextmanager
 def experiment_context(args):
-    """Store + executor for a command; both closed on the way out.
-
-    SIGTERM and SIGHUP end the command like Ctrl-C (the experiment is marked
-    "interrupted"); a second signal while the executor stops waits until it
-    has stopped, so nothing the first kept is lost.
-    """
-    from ..execution import make_executor
-    from ..experiments.runner import ExperimentContext
-    from ..run import signals_deferred, terminate_like_ctrl_c
-    from ..store import RunStore
+    """:func:`adaptix.experiments.runner.open_context` from a command's execution and storage
+    options, with progress bars unless --quiet."""
+    from ..experiments.runner import open_context
 
     args.store = store_path(args)
-    store = RunStore(args.store)
-    executor = None
-    try:
-        with terminate_like_ctrl_c():
-            executor = make_executor(args.executor, workers=args.workers, scheduler=args.scheduler)
-            with progress_bars(args.quiet) as update:
-                yield ExperimentContext(store, executor, resume=args.resume, progress=update,
-                                        allow_version_change=getattr(args, "allow_version_change", False))
-    finally:
-        with signals_deferred():
-            if executor is not None:
-                executor.shutdown(wait=True, cancel_futures=True)
-            store.close()
+    with progress_bars(args.quiet) as update:
+        with open_context(args.store, args.executor, workers=args.workers, scheduler=args.scheduler,
+                          resume=args.resume, progress=update,
+                          allow_version_change=getattr(args, "allow_version_change", False)) as ctx:
+            yield ctx

@@ -61,11 +61,12 @@ def merge_steps(steps) -> list[dict]:
 
 
 def main(args) -> int:
-    from ..config import ConfigError, RunConfig, load_config, resolve
     from ..experiments.compare import run_compare, stored_optimum
     from ..landscape_suite import SUITE_OPTIMA
-    from ..runio import atomic_write_text, write_json
-    from ..store import RunStore, StoreError
+    from ..runs.config import ConfigError, RunConfig, load_config
+    from ..runs.resolve import resolve
+    from ..runs.runio import atomic_write_text, write_json
+    from ..runs.store import RunStore, StoreError
     from .common import err, experiment_context, out_dir, run_overrides, store_path
 
     adapters = [a.strip() for a in args.adapters.split(",") if a.strip()]

@@ -55,11 +55,12 @@ def parse_change(text: str) -> dict:
 
 
 def main(args) -> int:
-    from ..config import MAX_RUNS, ConfigError, load_config, resolve, validate_config
     from ..experiments.runner import run_montecarlo
-    from ..store import StoreError
-    from .common import (EXIT_FAILED, EXIT_OUTPUT, EXIT_USAGE, err, exit_code_of_signal, experiment_context,
-                         out_dir, run_overrides)
+    from ..runs.config import MAX_RUNS, ConfigError, load_config, validate_config
+    from ..runs.resolve import resolve
+    from ..runs.signals import exit_code_of_signal
+    from ..runs.store import StoreError
+    from .common import EXIT_FAILED, EXIT_OUTPUT, EXIT_USAGE, err, experiment_context, out_dir, run_overrides
 
     try:
         steps = [parse_change(c) for c in args.change]
@@ -123,7 +124,7 @@ def main(args) -> int:
 def _write_outputs(out, result, stats, config, windows, optima) -> bool:
     """per_block.csv, statistics.json and cost.png; False (statistics only) when every run was aborted."""
     from ..experiments.plots import cost_bands
-    from ..runio import atomic_write_text, write_json
+    from ..runs.runio import atomic_write_text, write_json
 
     out.mkdir(parents=True, exist_ok=True)
     if not result.complete_runs:

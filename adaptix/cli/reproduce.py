@@ -45,11 +45,13 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     import dataclasses
 
-    from ..config import ConfigError, load_config, resolve
     from ..experiments.paper import TABLE2
     from ..experiments.reproduce import SCALES, paper_conditions, reproduce
-    from ..store import StoreError
-    from .common import EXIT_OUTPUT, EXIT_USAGE, err, exit_code_of_signal, experiment_context, out_dir
+    from ..runs.config import ConfigError, load_config
+    from ..runs.resolve import resolve
+    from ..runs.signals import exit_code_of_signal
+    from ..runs.store import StoreError
+    from .common import EXIT_OUTPUT, EXIT_USAGE, err, experiment_context, out_dir
 
     scale = SCALES["quick" if args.quick else args.scale]
     changes = {k: v for k, v in {"runs": args.runs, "blocks": args.blocks, "duration_s": args.duration}.items()

@@ -55,12 +55,14 @@ def add_output_options(p) -> None:
 
 
 def main(args) -> int:
-    from ..config import ConfigError, load_config, resolve, validate_config
-    from ..loop import ReplayMismatch, RunAborted
     from ..plant import PlantFault
-    from ..run import RunInterrupted, run_to_dir, terminate_like_ctrl_c
-    from ..runio import OutputError
-    from .common import EXIT_FAILED, EXIT_OUTPUT, EXIT_USAGE, exit_code_of_signal, store_path
+    from ..runs.config import ConfigError, load_config, validate_config
+    from ..runs.loop import ReplayMismatch, RunAborted
+    from ..runs.resolve import resolve
+    from ..runs.run import RunInterrupted, run_to_dir
+    from ..runs.runio import OutputError
+    from ..runs.signals import terminate_like_ctrl_c, exit_code_of_signal
+    from .common import EXIT_FAILED, EXIT_OUTPUT, EXIT_USAGE, store_path
 
     err = Console(stderr=True)
     out = args.resume if args.resume is not None else args.out
@@ -134,7 +136,7 @@ def _stored_config(out: Path) -> dict:
     """The config recorded in a run folder's summary.json."""
     import json
 
-    from ..config import ConfigError
+    from ..runs.config import ConfigError
 
     try:
         return json.loads((Path(out) / "summary.json").read_text())["config"]

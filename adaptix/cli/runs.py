@@ -27,7 +27,7 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     import sqlite3
 
-    from ..store import RunStore, StoreError
+    from ..runs.store import RunStore, StoreError
     from .common import EXIT_USAGE, store_path
 
     path = store_path(args)

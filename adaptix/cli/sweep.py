@@ -41,12 +41,12 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from ..config import ConfigError, load_config
     from ..experiments.runner import check_sweep, run_sweep
-    from .common import exit_code_of_signal
     from ..experiments.sweep import resolve_axes
-    from ..runio import atomic_write_text, read_blocks_csv, write_json
-    from ..store import StoreError
+    from ..runs.config import ConfigError, load_config
+    from ..runs.runio import atomic_write_text, read_blocks_csv, write_json
+    from ..runs.signals import exit_code_of_signal
+    from ..runs.store import StoreError
 
     try:
         config = load_config(args.config, run_overrides(args))

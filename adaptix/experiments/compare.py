@@ -36,10 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config import RunConfig, resolve
-from ..execution import UnitResult, run_units
-from ..loop import BlockRow, RunAborted, run_online, steady_state_window, told_rows
-from ..store import RunStore, block_row_to_dict
+from ..runs.config import RunConfig
+from ..runs.execution import UnitResult, run_units
+from ..runs.loop import BlockRow, RunAborted, run_online, steady_state_window, told_rows
+from ..runs.resolve import resolve
+from ..runs.store import RunStore, block_row_to_dict
 from .montecarlo import run_seed
 
 WITHIN = 0.05  # "within 5 % of the optimum"

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import RunConfig
-from ..loop import derived_seed, steady_state_window
+from ..runs.config import RunConfig
+from ..runs.loop import derived_seed, steady_state_window
 from .stats import excess_pct, last_window, per_block_band, stack_runs, steady_state
 
 

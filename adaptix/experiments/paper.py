@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+
+# named by the adaptix_reproductions hook, so they live beside it; imported from here for one release
+from ..hooks import PaperConditions, SettingsChange  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -92,38 +93,3 @@ def learning_rates(omega_deg_s: float) -> tuple[float, float]:
 def lowest_pressure_1e5pa(omega_deg_s: float) -> float:
     """Lower P_td bound of the stable region (Sec. 4.1.2): 2.5e5 Pa at 140 deg/s, else 2e5 Pa."""
     return 2.5 if omega_deg_s >= 140 else 2.0
-
-
-@dataclass(frozen=True)
-class SettingsChange:
-    """Plant and gait settings to set (each plugin's own names and units)."""
-
-    plant_settings: dict[str, Any] = field(default_factory=dict)
-    gait_settings: dict[str, Any] = field(default_factory=dict)
-
-
-class PaperConditions(ABC):
-    """How the paper's experiments map onto one plant: which of its parameters
-    are r and P_td, and which settings give an operating condition of Table 2.
-
-    A plugin provides one per plant through the ``adaptix_reproductions``
-    hook, so ``adaptix reproduce`` knows no robot by name.
-    """
-
-    #: The adapted parameter playing the stride angle r (working unit deg).
-    stride_angle: str = "stride_angle"
-    #: The adapted parameter playing the touchdown pressure P_td (working unit 1e5 Pa).
-    touchdown_pressure: str = "touchdown_pressure"
-    #: What the report says the numbers were measured on.
-    description: str = "a simulation"
-    #: Where the plant's model choices behind departures from the paper are explained (the report links it).
-    model_notes: str = ""
-
-    @abstractmethod
-    def condition(self, slope_deg: float, omega_deg_s: float, k_gnd_kn_m: float) -> SettingsChange:
-        """The settings of one Table 2 condition: ground slope (deg), hip angular
-        velocity (deg/s) and ground stiffness (kN/m)."""
-
-    @abstractmethod
-    def speed(self, omega_deg_s: float) -> SettingsChange:
-        """The settings that change the hip angular velocity alone (Table 3's schedule step)."""

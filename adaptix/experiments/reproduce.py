@@ -21,14 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import RunConfig
-from ..loop import steady_state_window
-from ..runio import atomic_write_text, package_versions
+from ..hooks import PaperConditions
+from ..runs.config import RunConfig
+from ..runs.loop import steady_state_window
+from ..runs.provenance import package_versions
+from ..runs.runio import atomic_write_text
 from .montecarlo import MonteCarloResult
-from .paper import (FIGURE3_MINIMA, SPEED_CHANGE_EXCESS_PCT, SPEED_CHANGES, TABLE2, TABLE3, PaperConditions,
-                    Table2Row, learning_rates, lowest_pressure_1e5pa)
-from .stats import descend
+from .paper import (FIGURE3_MINIMA, SPEED_CHANGE_EXCESS_PCT, SPEED_CHANGES, TABLE2, TABLE3, Table2Row, learning_rates,
+                    lowest_pressure_1e5pa)
 from .runner import ExperimentContext, run_montecarlo, run_sweep
+from .stats import descend
 from .sweep import GridAxis, SweepResult
 
 
@@ -57,8 +59,8 @@ SCALES = {
 
 def paper_conditions(plant: str, registry=None) -> PaperConditions:
     """The paper-conditions mapping the plugin of ``plant`` provides (hook ``adaptix_reproductions``)."""
-    from ..config import ConfigError
     from ..registry import UnknownNameError, default_registry
+    from ..runs.config import ConfigError
 
     try:
         return (registry or default_registry()).factory("reproductions", plant)

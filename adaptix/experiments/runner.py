@@ -9,16 +9,18 @@ the numbers of an uninterrupted run.
 from __future__ import annotations
 
 import concurrent.futures as cf
-from collections.abc import Callable, Sequence
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import math
 
-from ..config import (MAX_RUNS, MAX_SWEEP_DURATION_S, MAX_SWEEP_POINTS, MAX_SWEEP_REPEATS, ConfigError,
-                      RunConfig)
-from ..execution import run_units
-from ..runio import run_versions
-from ..store import RunStore
+from ..runs.config import MAX_RUNS, MAX_SWEEP_DURATION_S, MAX_SWEEP_POINTS, MAX_SWEEP_REPEATS, ConfigError, RunConfig
+from ..runs.execution import make_executor, run_units
+from ..runs.provenance import run_versions
+from ..runs.signals import signals_deferred, terminate_like_ctrl_c
+from ..runs.store import RunStore
 from .montecarlo import MonteCarloResult, montecarlo_units
 from .sweep import GridAxis, SweepResult, sweep_units
 from .units import online_run_unit, sweep_point_unit
@@ -42,6 +44,31 @@ class ExperimentContext:
         return lambda done, total: self.progress(label, done, total)
 
 
+@contextlib.contextmanager
+def open_context(store_path: Path, executor: str = "local", *, workers: int | None = None,
+                    scheduler: str | None = None, resume: bool = False, progress: Progress | None = None,
+                    allow_version_change: bool = False) -> Iterator[ExperimentContext]:
+    """The run store at ``store_path`` and an executor of kind ``executor``
+    (:func:`adaptix.runs.execution.make_executor`) for experiments; both closed on the way out.
+
+    SIGTERM and SIGHUP end the work like Ctrl-C (the experiment is marked
+    "interrupted"); a second signal while the executor stops waits until it
+    has stopped, so nothing the first kept is lost.
+    """
+    store = RunStore(store_path)
+    pool = None
+    try:
+        with terminate_like_ctrl_c():
+            pool = make_executor(executor, workers=workers, scheduler=scheduler)
+            yield ExperimentContext(store, pool, resume=resume, progress=progress,
+                                    allow_version_change=allow_version_change)
+    finally:
+        with signals_deferred():
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+            store.close()
+
+
 def check_sweep(axes: Sequence[GridAxis], duration_s: float, repeats: int, warmup_blocks: int = 1) -> None:
     """Refuse a sweep that cannot mean anything or would not fit (ConfigError)."""
     points = math.prod(len(a.values) for a in axes)
@@ -57,7 +84,7 @@ def check_sweep(axes: Sequence[GridAxis], duration_s: float, repeats: int, warmu
 
 
 def _open(ctx: ExperimentContext, kind: str, name: str, identity: dict, config: RunConfig) -> int:
-    from ..config import plugin_distributions
+    from ..runs.resolve import plugin_distributions
 
     exp_id, _ = ctx.store.open_experiment(kind, name, identity, config.seed, resume=ctx.resume,
                                           versions=run_versions(plugin_distributions(config)),

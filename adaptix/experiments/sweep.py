@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import MAX_SWEEP_POINTS, RunConfig, resolve
 from ..parameters import ParameterSpec
+from ..runs.config import MAX_SWEEP_POINTS, RunConfig
+from ..runs.resolve import resolve
 from .stats import local_minima
 
 _AXIS = re.compile(r"^(?P<name>[A-Za-z_]\w*)=(?P<lo>[-+0-9.eE]+):(?P<hi>[-+0-9.eE]+):(?P<step>[-+0-9.eE]+)$")

@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config import RunConfig, resolve
-from ..execution import UnitResult
-from ..loop import BlockRow, RunAborted, derived_seed, run_online, told_rows, walk_block
-from ..store import block_row_to_dict
+from ..runs.config import RunConfig
+from ..runs.execution import UnitResult
+from ..runs.loop import BlockRow, RunAborted, derived_seed, run_online, told_rows, walk_block
+from ..runs.resolve import resolve
+from ..runs.store import block_row_to_dict
 
 
 def online_run_unit(spec: dict[str, Any]) -> UnitResult:

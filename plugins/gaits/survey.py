@@ -20,8 +20,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from adaptix.cli.common import parse_set
-from adaptix.config import RunConfig, resolve
+from adaptix.runs.config import parse_set, RunConfig
+from adaptix.runs.resolve import resolve
 
 
 def _pairs(items: Sequence[str], flag: str) -> dict[str, object]:

@@ -21,8 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from adaptix.cli.common import parse_set
 from adaptix.metrics import ElectricalCoT
+from adaptix.runs.config import parse_set
 
 # (omega deg/s, r deg, P_td 1e5 Pa, paper's V m/s): Table 2's flat 100 kN/m optima
 PAPER_POINTS = ((70.0, 13.5, 2.0, 0.30), (105.0, 15.0, 2.5, 0.44), (140.0, 18.0, 2.75, 0.65))
@@ -36,7 +36,7 @@ def evaluate(r_deg: float, p_1e5_pa: float, omega_deg_s: float = 105.0, blocks: 
     (r in deg, P_td in 1e5 Pa: the parameters' working units)."""
     from adaptix_gaits.trot import TrotGait
 
-    from adaptix.loop import walk_block
+    from adaptix.runs.loop import walk_block
 
     from .plant import UPedPlant
     from .settings import values_si

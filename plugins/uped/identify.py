@@ -75,11 +75,11 @@ from pathlib import Path
 
 import numpy as np
 
-from adaptix.config import RunConfig
 from adaptix.experiments.paper import FIGURE3_MINIMA, FORWARD_SPEEDS_M_S, TABLE2, Table2Row, lowest_pressure_1e5pa
 from adaptix.experiments.reproduce import condition_config
 from adaptix.experiments.runner import ExperimentContext, run_sweep
 from adaptix.experiments.sweep import GridAxis, SweepResult
+from adaptix.runs.config import RunConfig
 
 from .settings import LEGS
 from .plugin import UPedPaperConditions
@@ -537,7 +537,7 @@ def report(best: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from adaptix.store import DEFAULT_STORE_PATH, RunStore
+    from adaptix.runs.store import DEFAULT_STORE_PATH, RunStore
 
     parser = argparse.ArgumentParser(prog="python -m adaptix_uped.identify", description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, default=DEFAULT_STORE_PATH, help="run store (SQLite file)")
@@ -570,16 +570,17 @@ def main(argv: list[str] | None = None) -> None:
         if best is None:
             raise SystemExit(f"no stage-{args.stage} identification in this store yet")
     else:
-        from adaptix.cli.common import exit_code_of_signal, experiment_context
+        from adaptix.experiments.runner import open_context
+        from adaptix.runs.signals import exit_code_of_signal
 
         # the commands' own store + executor context: SIGTERM/SIGHUP end it like Ctrl-C, and a second
         # signal cannot cut the executor's shutdown short; the identification always resumes, and logs
         # one line per generation instead of a progress bar per sweep
         if args.executor == "serial" or (args.executor == "dask" and args.scheduler):
             args.workers = None  # serial runs in this process; a cluster has its own workers
-        args.resume, args.quiet = True, True
         try:
-            with experiment_context(args) as ctx:
+            with open_context(args.store, args.executor, workers=args.workers, scheduler=args.scheduler,
+                              resume=True) as ctx:
                 best = identify(ctx, generations=args.generations, popsize=args.popsize, sigma=args.sigma,
                                 seed=args.seed, duration_s=args.duration, stage=args.stage)
         except KeyboardInterrupt as exc:

@@ -1,8 +1,7 @@
 """Registers the UPed plants with adaptix: the DART simulation and the robot behind its
 real-time link, the simulation's speed benchmark, and how the paper's conditions map onto it."""
 
-from adaptix.experiments.paper import PaperConditions, SettingsChange
-from adaptix.hooks import hookimpl
+from adaptix.hooks import PaperConditions, SettingsChange, hookimpl
 
 from . import bench
 from .hardware import UPedHardwarePlant

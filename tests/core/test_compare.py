@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from adaptix.cli import main
-from adaptix.config import RunConfig
 from adaptix.experiments.compare import CompareResult, compare_units, first_within, run_metrics, unit_key
-from adaptix.store import RunStore
+from adaptix.runs.config import RunConfig
+from adaptix.runs.store import RunStore
 
 
 def test_first_within_exact():

@@ -11,15 +11,9 @@ from pathlib import Path
 import pytest
 
 import experiment_helpers
+from adaptix.runs.execution import InProcessExecutor, LocalPoolExecutor, UnitsFailed, make_executor, run_units
+from adaptix.runs.store import RunStore
 from experiment_helpers import executions, landscape_unit, make_units, same
-from adaptix.execution import (
-    InProcessExecutor,
-    LocalPoolExecutor,
-    UnitsFailed,
-    make_executor,
-    run_units,
-)
-from adaptix.store import RunStore
 
 HELPER_SCRIPT = Path(experiment_helpers.__file__)
 

@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from adaptix.config import RunConfig, resolve
 from adaptix.experiments.montecarlo import MonteCarloResult, montecarlo_units
 from adaptix.experiments.sweep import GridAxis, SweepResult, default_axes, nice_step, resolve_axes, sweep_units
 from adaptix.experiments.units import online_run_unit, sweep_point_unit
+from adaptix.runs.config import RunConfig
+from adaptix.runs.resolve import resolve
 
 CLEAN = RunConfig(plant="landscape", plant_settings={"cost_noise_std": 0.0})
 

@@ -59,7 +59,7 @@ def test_adapter_counts_the_costs_it_was_told_and_keeps_the_count_in_its_state()
 def test_optional_members_have_defaults_on_the_bases():
     assert Plant.default_adapted is None and Gait.default_adapted is None
     assert Still().swing_mask(0.0, {}) is None  # the plant infers swing from the targets
-    from adaptix.execution import Executor, InProcessExecutor, LocalPoolExecutor, executor_slots
+    from adaptix.runs.execution import Executor, InProcessExecutor, LocalPoolExecutor, executor_slots
 
     assert Executor.slots is None and InProcessExecutor().slots == 1 and executor_slots(InProcessExecutor()) == 1
     assert issubclass(LocalPoolExecutor, Executor)

@@ -61,7 +61,8 @@ def test_metric_options_are_a_validated_mapping_like_settings():
     with pytest.raises(ValueError, match="gravity_m_s2"):
         ElectricalCoT({"gravity_m_s2": 0})
 
-    from adaptix.config import ConfigError, RunConfig, resolve
+    from adaptix.runs.config import ConfigError, RunConfig
+    from adaptix.runs.resolve import resolve
 
     with pytest.raises(ConfigError, match=r"metric_options.gravity: Extra inputs are not permitted"):
         resolve(RunConfig(plant="landscape", metric="electrical-cot", metric_options={"gravity": 1.62}))

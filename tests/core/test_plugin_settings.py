@@ -6,8 +6,9 @@ from __future__ import annotations
 import pytest
 
 from adaptix.cli import main
-from adaptix.config import ConfigError, RunConfig, resolve
 from adaptix.registry import build_registry
+from adaptix.runs.config import ConfigError, RunConfig
+from adaptix.runs.resolve import resolve
 
 from test_registry import fake_distribution  # tests/core is on sys.path (rootdir-relative imports)
 
@@ -67,7 +68,7 @@ def test_an_unknown_plant_setting_names_what_the_plant_accepts():
 
 def test_the_cli_refuses_it_in_one_line_with_exit_2(registry, monkeypatch, tmp_path, capsys):
     monkeypatch.setattr("adaptix.registry.default_registry", lambda: registry)
-    monkeypatch.setattr("adaptix.config.default_registry", lambda: registry)
+    monkeypatch.setattr("adaptix.runs.resolve.default_registry", lambda: registry)
     code = main(["run", "--plant", "landscape", "--blocks", "2", "--set", "metric=rms-current",
                  "--set", "metric_options.window=3", "--out", str(tmp_path / "out"), "--store",
                  str(tmp_path / "s.db")])

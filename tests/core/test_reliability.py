@@ -18,9 +18,10 @@ from pathlib import Path
 import pytest
 
 from adaptix.cli import main
-from adaptix.config import RunConfig, resolve
 from adaptix.landscape import LandscapePlant
-from adaptix.run import RunInterrupted, default_out_dir, run_to_dir
+from adaptix.runs.config import RunConfig
+from adaptix.runs.resolve import resolve
+from adaptix.runs.run import RunInterrupted, default_out_dir, run_to_dir
 
 SLOW_PLUGIN = '''
 """A landscape that takes a while per block, so a test can signal a run mid-way."""
@@ -203,7 +204,7 @@ def interrupted_run(out: Path, blocks: int = 40, seed: int = 1, at: int = 17) ->
 
 
 def test_a_second_ctrl_c_while_the_first_is_being_written_loses_nothing(tmp_path, monkeypatch):
-    import adaptix.run as run_module
+    import adaptix.runs.run as run_module
 
     real = run_module.write_json
 
@@ -301,7 +302,7 @@ def test_a_full_disk_under_a_montecarlos_results_is_one_message(tmp_path, small_
 
 
 def test_a_simulated_enospc_cuts_back_to_the_last_whole_row(tmp_path, monkeypatch, capsys):
-    import adaptix.runio as runio
+    import adaptix.runs.runio as runio
 
     real_write = os.write
     calls = {"n": 0}
@@ -383,7 +384,7 @@ def test_adaptix_run_is_in_the_store_with_its_noiseless_costs(tmp_path, capsys):
     assert main(["runs", "--store", str(store)]) == 0
     listing = capsys.readouterr().out
     assert " run " in listing and "complete" in listing and str(out) in listing
-    from adaptix.store import RunStore
+    from adaptix.runs.store import RunStore
 
     with RunStore(store) as s:
         [exp] = s.list_experiments()
@@ -495,8 +496,8 @@ def test_config_path_that_is_a_directory_or_not_utf8(tmp_path, capsys):
 
 
 def test_a_plants_safe_set_cannot_be_widened(tmp_path):
-    from adaptix.config import ConfigError
     from adaptix.registry import Entry, Registry, default_registry
+    from adaptix.runs.config import ConfigError
 
     class Guarded(LandscapePlant):
         def safe_bounds(self):

@@ -2,12 +2,12 @@
 
 import csv
 
-from adaptix.config import RunConfig
-from adaptix.execution import make_executor
 from adaptix.experiments.paper import TABLE2
 from adaptix.experiments.reproduce import Scale, reproduce
 from adaptix.experiments.runner import ExperimentContext
-from adaptix.store import RunStore
+from adaptix.runs.config import RunConfig
+from adaptix.runs.execution import make_executor
+from adaptix.runs.store import RunStore
 
 
 def test_tiny_reproduction_writes_report_tables_and_figures(tmp_path):
@@ -41,8 +41,8 @@ def test_paper_conditions_come_from_the_plants_plugin():
     import pytest
 
     from adaptix import PaperConditions, SettingsChange
-    from adaptix.config import ConfigError
     from adaptix.experiments.reproduce import condition_axes, condition_config, paper_conditions
+    from adaptix.runs.config import ConfigError
 
     uped = paper_conditions("uped")
     assert uped.condition(6, 140, 20) == SettingsChange({"slope_deg": 6, "ground_stiffness_n_per_m": 20e3},

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from adaptix.cli import main
-from adaptix.config import RunConfig, resolve
 from adaptix.landscape import LandscapePlant
-from adaptix.loop import RunAborted, run_online
 from adaptix.records import BlockRecord
+from adaptix.runs.config import RunConfig
+from adaptix.runs.loop import RunAborted, run_online
+from adaptix.runs.resolve import resolve
 
 
 def read_csv(path):
@@ -171,7 +172,7 @@ def test_invalid_blocks_penalty_and_abort():
 
 
 def test_ctrl_c_writes_complete_files_of_finished_blocks(tmp_path):
-    from adaptix.run import RunInterrupted, run_to_dir
+    from adaptix.runs.run import RunInterrupted, run_to_dir
 
     class Interrupting(LandscapePlant):
         def run_block(self, gait, values_si, n_strides=5):
@@ -207,7 +208,7 @@ def test_schedule_changes_settings_at_its_block():
 
 
 def test_bench_adapter_prints_its_figure(capsys):
-    from adaptix.bench import bench_ask_tell
+    from adaptix.experiments.bench import bench_ask_tell
 
     assert main(["bench", "adapter"]) == 0
     out = capsys.readouterr().out

@@ -10,16 +10,10 @@ import sqlite3
 
 import pytest
 
+from adaptix.runs.loop import BlockRow
+from adaptix.runs.provenance import package_versions
+from adaptix.runs.store import ConfigMismatchError, RunStore, StoreError, block_row_from_dict, block_row_to_dict
 from experiment_helpers import same
-from adaptix.loop import BlockRow
-from adaptix.runio import package_versions
-from adaptix.store import (
-    ConfigMismatchError,
-    RunStore,
-    StoreError,
-    block_row_from_dict,
-    block_row_to_dict,
-)
 
 # Floats that a lossy path (str() at limited digits, float32, text REAL) would change.
 AWKWARD = [0.1 + 0.2, 1 / 3, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -1.5e-10,
@@ -214,7 +208,7 @@ def test_two_processes_writing_at_once(tmp_path):
 def test_claims_keep_two_processes_off_one_unit_and_lapse_when_the_holder_died(store):
     import socket
 
-    from adaptix.store import this_process_owner
+    from adaptix.runs.store import this_process_owner
 
     exp_id = store.create_experiment("montecarlo", "claims", {"n": 3}, seed=0)
     me = this_process_owner()
@@ -234,7 +228,7 @@ def test_claims_keep_two_processes_off_one_unit_and_lapse_when_the_holder_died(s
     import sys
     import time
 
-    from adaptix.store import _proc_state
+    from adaptix.runs.store import _proc_state
 
     child = subprocess.Popen([sys.executable, "-c", "pass"])  # exits at once; not reaped yet: a zombie
     try:
@@ -259,7 +253,7 @@ def test_claims_keep_two_processes_off_one_unit_and_lapse_when_the_holder_died(s
 
 
 def test_resume_refuses_units_of_other_versions_unless_told(store):
-    from adaptix.store import VersionMismatchError
+    from adaptix.runs.store import VersionMismatchError
 
     config = {"runs": 4}
     exp_id = store.create_experiment("montecarlo", "mc", config, seed=1, versions={"adaptix": "0.0.1", "numpy": "1"})

@@ -71,7 +71,7 @@ def test_set_and_adapt_reach_the_run(tmp_path, capsys):
 
 def test_set_keeps_the_config_files_other_keys(tmp_path):
     from adaptix.cli.common import run_overrides
-    from adaptix.config import load_config
+    from adaptix.runs.config import load_config
 
     config = tmp_path / "run.toml"
     config.write_text('plant = "landscape"\nseed = 3\n[plant_settings]\ncost_noise_std = 0.0\n')

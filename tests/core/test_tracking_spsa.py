@@ -9,13 +9,13 @@ import pytest
 
 import adaptix
 from adaptix.adapters.tracking import TrackingSPSA
-from adaptix.config import RunConfig
-from adaptix.execution import InProcessExecutor
 from adaptix.experiments.compare import run_compare
 from adaptix.experiments.runner import ExperimentContext
 from adaptix.landscape_suite import SUITE_OPTIMA
 from adaptix.parameters import ParameterSpace, ParameterSpec
-from adaptix.store import RunStore
+from adaptix.runs.config import RunConfig
+from adaptix.runs.execution import InProcessExecutor
+from adaptix.runs.store import RunStore
 
 SPECS = [dict(name="angle_deg", initial=12.0, lower=10.0, upper=25.0, step=0.3),
          dict(name="pressure_1e5pa", initial=4.0, lower=2.0, upper=10.0, step=0.15),

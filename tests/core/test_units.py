@@ -6,10 +6,10 @@ import warnings
 import pytest
 from pydantic import Field
 
-from adaptix.config import Setup
 from adaptix.landscape import LandscapePlant
 from adaptix.parameters import ParameterSpace
 from adaptix.plant import Settings
+from adaptix.runs.setup import Setup
 
 
 class Demo(Settings):

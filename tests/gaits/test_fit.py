@@ -8,10 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from adaptix.config import ConfigError, RunConfig, resolve
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import Gait, GaitMismatchError, LegLayout, Plant
 from adaptix.registry import Entry, Registry, default_registry
+from adaptix.runs.config import ConfigError, RunConfig
+from adaptix.runs.resolve import resolve
 from adaptix_gaits.footfall import QUADRUPED_LEGS
 from adaptix_gaits.gallop import GallopGait
 from adaptix_gaits.two_beat import BoundGait, PaceGait, TrotGait

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from adaptix.config import RunConfig
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import LegLayout, Plant
 from adaptix.records import BlockRecord, MotorConstants
 from adaptix.registry import Entry, Registry, default_registry
+from adaptix.runs.config import RunConfig
 from adaptix_gaits import survey as survey_module
 from adaptix_gaits.footfall import QUADRUPED_LEGS
 from adaptix_gaits.two_beat import BoundGait, TrotGait

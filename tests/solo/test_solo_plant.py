@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("adaptix_solo")
 
-from adaptix.config import ConfigError, RunConfig, resolve  # noqa: E402
+from adaptix.runs.config import ConfigError, RunConfig  # noqa: E402
+from adaptix.runs.resolve import resolve
 from adaptix.metrics import ElectricalCoT, motor_average_power_w  # noqa: E402
 from adaptix.plant import Gait  # noqa: E402
 from adaptix.registry import default_registry  # noqa: E402
@@ -213,8 +214,8 @@ def test_knee_stiffness_is_split_fore_and_hind(plant):
 def test_adaptix_run_on_solo12_lowers_the_cot(tmp_path):
     """The defaults of ``adaptix run --plant solo12``: four parameters, cyclic SGD; 40 of the
     300 blocks already lower the CoT (docs/solo12.md has the 300-block figures)."""
-    from adaptix.config import load_config
-    from adaptix.run import run_to_dir
+    from adaptix.runs.config import load_config
+    from adaptix.runs.run import run_to_dir
 
     result = run_to_dir(load_config(overrides={"plant": "solo12", "blocks": 40, "seed": 1}), tmp_path / "run")
     assert [p["name"] for p in result.summary["parameters"]] == [

@@ -356,7 +356,8 @@ def test_ground_change_between_blocks_applies_ahead():
 
 
 def test_a_missing_or_malformed_description_is_a_config_error(tmp_path):
-    from adaptix.config import ConfigError, RunConfig, resolve
+    from adaptix.runs.config import ConfigError, RunConfig
+    from adaptix.runs.resolve import resolve
 
     with pytest.raises(ConfigError, match="plant_settings.description_path.*no such file"):
         resolve(RunConfig(plant_settings={"description_path": str(tmp_path / "none.toml")}))

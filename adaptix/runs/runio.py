@@ -23,13 +23,10 @@ import math
 import os
 import time
 import uuid
-from collections.abc import Iterable, Mapping, Sequence
-from importlib.metadata import PackageNotFoundError, packages_distributions, version
+from collections.abc import Sequence
 from pathlib import Path
 
 from .loop import BlockRow
-
-TRACKED_PACKAGES = ("adaptix", "numpy", "pydantic", "pluggy", "dartpy", "pin")
 
 #: The scalar BlockRow fields written as CSV columns, in order (after block,
 #: attempt and the parameters; before the extras).
@@ -71,37 +68,6 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def write_json(path: Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n")
-
-
-def package_versions(names: Iterable[str] = TRACKED_PACKAGES) -> dict[str, str]:
-    out = {}
-    for name in names:
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            continue
-    return out
-
-
-def distributions_of(objects: Iterable[object]) -> dict[str, str]:
-    """``{distribution: version}`` of the installed distributions that provide
-    ``objects`` (factories of the plant, gait, adapter, metric that take part)."""
-    by_module = packages_distributions()
-    out = {}
-    for obj in objects:
-        module = getattr(obj, "__module__", None) or type(obj).__module__
-        for dist in by_module.get(module.split(".")[0], []):
-            try:
-                out[dist] = version(dist)
-            except PackageNotFoundError:
-                continue
-    return dict(sorted(out.items()))
-
-
-def run_versions(distributions: Mapping[str, str] = ()) -> dict[str, str]:
-    """What a run records as its versions: the tracked packages and every
-    plugin distribution that took part."""
-    return {**package_versions(), **dict(distributions)}
 
 
 def _num(x: float) -> str:

@@ -9,10 +9,10 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .config import Setup
-from .metrics import CostMetric
-from .plant import Gait, Plant, PlantFault
-from .records import BlockRecord
+from ..metrics import CostMetric
+from ..plant import Gait, Plant, PlantFault
+from ..records import BlockRecord
+from .setup import Setup
 
 
 @dataclass
@@ -20,8 +20,8 @@ class BlockRow:
     """One row of ``blocks.csv`` and of the store's block table: one attempt at one block.
 
     This dataclass is the one list of a row's fields: the CSV columns
-    (:mod:`adaptix.runio`), the store's columns and dict form
-    (:mod:`adaptix.store`) are all derived from it with
+    (:mod:`adaptix.runs.runio`), the store's columns and dict form
+    (:mod:`adaptix.runs.store`) are all derived from it with
     :func:`dataclasses.fields`, so a new field is added here only.
     """
 
@@ -130,7 +130,7 @@ def run_online(
 
     The plant is reset with the run seed once at the start; the walk goes on
     across blocks. Schedule steps are applied at the start of their block.
-    Invalid blocks follow :class:`adaptix.config.InvalidBlockPolicy`.
+    Invalid blocks follow :class:`adaptix.runs.config.InvalidBlockPolicy`.
 
     ``replay``: the recorded attempts of an interrupted run (``--resume``),
     in order. They are played again first: the adapter is asked and told

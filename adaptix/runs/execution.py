@@ -41,15 +41,15 @@ from .store import RunStore, block_row_to_dict, to_json
 
 EXECUTOR_KINDS = ("local", "dask", "serial")
 
-#: How often run_units renews its claims on the units it computes (s); see adaptix.store.CLAIM_LEASE_S.
+#: How often run_units renews its claims on the units it computes (s); see adaptix.runs.store.CLAIM_LEASE_S.
 HEARTBEAT_S = 60.0
 
 
 @dataclass
 class UnitResult:
     """What a unit function may return: its result (JSON-able dict) and,
-    for an online run, its block records (:class:`adaptix.loop.BlockRow`
-    objects or :func:`adaptix.store.block_row_to_dict` dicts). A unit
+    for an online run, its block records (:class:`adaptix.runs.loop.BlockRow`
+    objects or :func:`adaptix.runs.store.block_row_to_dict` dicts). A unit
     function may also return the result dict alone."""
 
     result: dict[str, Any]
@@ -84,7 +84,7 @@ class Executor(cf.Executor):
         """Rebuild after a worker died; this one cannot."""
         raise BrokenProcessPool(
             f"a worker of the {type(self).__name__} died and it cannot be rebuilt; "
-            "use adaptix.execution.make_executor('local') for a pool that can"
+            "use adaptix.runs.execution.make_executor('local') for a pool that can"
         )
 
     def terminate(self) -> None:
@@ -344,7 +344,7 @@ def run_units(
     earlier, interrupted run.
 
     Each unit is claimed in the store before it is submitted
-    (:meth:`adaptix.store.RunStore.claim_unit`): a unit another live
+    (:meth:`adaptix.runs.store.RunStore.claim_unit`): a unit another live
     process is computing (two processes resuming one experiment) is not
     computed here; its result is awaited, polling every ``poll_s`` seconds,
     and the unit is taken over if that process dies. Claims are kept alive

@@ -37,13 +37,13 @@ from pathlib import Path
 from typing import IO, Any
 
 from .loop import BlockRow
-from .runio import package_versions
+from .provenance import package_versions, version_differences
 
 DEFAULT_STORE_PATH = Path("adaptix-runs") / "adaptix.db"
 
 
 def default_store_path() -> Path:
-    """The store every command and :func:`adaptix.run.run_to_dir` use unless told
+    """The store every command and :func:`adaptix.runs.run.run_to_dir` use unless told
     otherwise: ``$ADAPTIX_STORE`` when set, else ``./adaptix-runs/adaptix.db``."""
     return Path(os.environ.get("ADAPTIX_STORE") or DEFAULT_STORE_PATH)
 
@@ -54,7 +54,7 @@ SCHEMA_VERSION = 2
 
 def _block_columns() -> list[tuple[str, str, str]]:
     """(BlockRow field, column, SQL type) for every BlockRow field, in field order:
-    the store's block table is derived from :class:`adaptix.loop.BlockRow`."""
+    the store's block table is derived from :class:`adaptix.runs.loop.BlockRow`."""
     out = []
     for f in dataclasses.fields(BlockRow):
         if f.name in ("values", "extras"):
@@ -265,16 +265,6 @@ class VersionMismatchError(StoreError):
         )
 
 
-def version_differences(stored: Mapping[str, str], current: Mapping[str, str]) -> list[str]:
-    """Lines ``package: stored X, installed Y`` for every package whose version differs."""
-    out = []
-    for name in sorted(set(stored) | set(current)):
-        a, b = stored.get(name), current.get(name)
-        if a != b:
-            out.append(f"{name}: stored {a or 'absent'}, installed {b or 'absent'}")
-    return out
-
-
 def _proc_state(pid: int) -> tuple[str, str] | None:
     """(state, start time) of process ``pid`` from /proc, or None where there is no /proc entry."""
     try:
@@ -441,8 +431,8 @@ class RunStore:
         """A new experiment with status "running"; returns its id.
 
         ``config`` is the resolved config (JSON-able); ``versions`` (default:
-        :func:`adaptix.runio.package_versions`; pass
-        :func:`adaptix.runio.run_versions` to include the plugin
+        :func:`adaptix.runs.provenance.package_versions`; pass
+        :func:`adaptix.runs.provenance.run_versions` to include the plugin
         distributions that take part) are recorded with it.
         """
         now = _now()
@@ -717,7 +707,7 @@ class RunStore:
         return out
 
     def block_rows(self, exp_id: int, key: str) -> list[BlockRow]:
-        """One unit's block records as :class:`adaptix.loop.BlockRow` objects."""
+        """One unit's block records as :class:`adaptix.runs.loop.BlockRow` objects."""
         return [block_row_from_dict(d) for d in self.blocks(exp_id, key)]
 
     # -- export ---------------------------------------------------------------------
@@ -729,7 +719,7 @@ class RunStore:
         finished_at, then the result's fields (nested dicts flattened as
         ``a.b``, lists as JSON). ``what="blocks"``: one row per block
         attempt: unit_key, block, attempt, one column per parameter
-        (working units), the other :class:`adaptix.loop.BlockRow` fields
+        (working units), the other :class:`adaptix.runs.loop.BlockRow` fields
         (cost, valid, invalid_reason, told_cost, noiseless_cost, duration_s,
         distance_m, mean_velocity_m_s), then extras. Empty cell = NaN/absent.
         Raises :class:`StoreError` when there is no experiment ``exp_id``.

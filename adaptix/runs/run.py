@@ -1,7 +1,7 @@
 """One online run from a config to files on disk (what ``adaptix run`` does).
 
 A run's folder holds ``blocks.csv`` (one row per block attempt, appended as
-each block is told: :class:`adaptix.runio.BlocksWriter`), ``summary.json``
+each block is told: :class:`adaptix.runs.runio.BlocksWriter`), ``summary.json``
 (rewritten atomically: status ``running`` while it runs, then ``complete``,
 ``interrupted`` or ``failed`` with the reason), and ``cost.png`` and
 ``parameters.png`` (the cost and every adapted parameter per block, as the
@@ -19,21 +19,23 @@ import math
 import os
 import signal
 import sqlite3
-import threading
 import time
 from collections import deque
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .animation import can_record, save_trajectory, trajectory_path
-from .config import ConfigError, RunConfig, Setup, resolve
+from ..animation import can_record, save_trajectory, trajectory_path
+from .config import ConfigError, RunConfig
 from .loop import BlockRow, run_online, steady_state_window
-from .runio import BlocksWriter, output_error, read_block_rows, run_versions, write_json
-from .store import (RunStore, default_store_path, StoreError, config_differences, to_json,
-                    version_differences)
+from .provenance import run_versions, version_differences
+from .resolve import resolve
+from .runio import BlocksWriter, output_error, read_block_rows, write_json
+from .setup import Setup
+from .signals import signal_number, signals_deferred
+from .store import RunStore, StoreError, config_differences, default_store_path, to_json
 
 #: The files of a run's folder; a folder holding any of them holds a run.
 RUN_FILES = ("blocks.csv", "summary.json", "cost.png", "parameters.png")
@@ -50,55 +52,6 @@ class RunInterrupted(KeyboardInterrupt):
         super().__init__("interrupted")
         self.result = result
         self.signum = signum
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM or SIGHUP, raised where Ctrl-C would raise KeyboardInterrupt."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-def signal_number(exc: BaseException) -> int:
-    """The signal behind an interrupt: SIGINT for a plain KeyboardInterrupt."""
-    return getattr(exc, "signum", signal.SIGINT)
-
-
-@contextlib.contextmanager
-def terminate_like_ctrl_c() -> Iterator[None]:
-    """SIGTERM and SIGHUP end what runs inside like Ctrl-C does (as :class:`Terminated`)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        raise Terminated(signum)
-
-    old = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
-@contextlib.contextmanager
-def signals_deferred() -> Iterator[list[int]]:
-    """While what was kept is written, a second Ctrl-C (or SIGTERM/SIGHUP) cannot cut
-    the writing short: it is only noted (in the list this yields), and the command
-    ends as the first signal, or the run's end, decided."""
-    caught: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield caught
-        return
-    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum))
-           for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield caught
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
 
 
 @dataclass
@@ -269,15 +222,15 @@ def run_to_dir(
 
     Before block 1: the folder is checked (:func:`check_out_dir`; the default
     is a new folder under ./adaptix-runs/), and with ``resume`` its recorded
-    blocks are read and replayed (:func:`adaptix.loop.run_online`) so the
+    blocks are read and replayed (:func:`adaptix.runs.loop.run_online`) so the
     run continues bit for bit. ``store_path`` (default:
-    :func:`adaptix.store.default_store_path`; None: no store) records the run
+    :func:`adaptix.runs.store.default_store_path`; None: no store) records the run
     as an experiment of kind "run".
 
     Ctrl-C (and SIGTERM/SIGHUP, under :func:`terminate_like_ctrl_c`) ends the
     run with status "interrupted" and raises :class:`RunInterrupted`; an error
-    (the robot kept falling: :class:`adaptix.loop.RunAborted`; a plant fault;
-    a full disk: :class:`adaptix.runio.OutputError`) ends it with status
+    (the robot kept falling: :class:`adaptix.runs.loop.RunAborted`; a plant fault;
+    a full disk: :class:`adaptix.runs.runio.OutputError`) ends it with status
     "failed" and the reason, and is raised again with the :class:`RunResult`
     as its ``run_result`` attribute. Either way every told block is in
     blocks.csv.

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import time
 
-from .adapters.sgd import CyclicSGD
-from .landscape import LandscapePlant
-from .parameters import ParameterSpace
+from ..adapters.sgd import CyclicSGD
+from ..landscape import LandscapePlant
+from ..parameters import ParameterSpace
 
 #: Adapters timed after sgd-tanh: ours at full length, the peers over one 300-block run
 #: (their libraries' ask/tell costs grow with the history, and run in milliseconds).
@@ -31,8 +31,8 @@ def bench_ask_tell(pairs: int = 200_000, repeats: int = 5, peers: bool = True) -
     and ``tracking-spsa`` over the paper's two parameters, then of every peer whose
     library is installed (one run of ``pairs / 100`` pairs each, at most 300: a
     300-block run by default); return sgd-tanh's figure."""
-    from .adapters.common import MissingLibraryError
-    from .adapters.make import make_adapter
+    from ..adapters.common import MissingLibraryError
+    from ..adapters.make import make_adapter
 
     space = ParameterSpace(LandscapePlant().parameters())
     # Precomputed costs so the figure is the adapter's alone.
