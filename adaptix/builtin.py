@@ -9,6 +9,7 @@ from .adapters.nevergrad_peer import NevergradAdapter
 from .adapters.sgd import CyclicSGD, SignSGD
 from .adapters.spsa import SPSA
 from .adapters.tracking import TrackingSPSA
+from .adapters.trend import TrendSPSA
 from .experiments.bench import bench_ask_tell
 from .hooks import hookimpl
 from .landscape import LandscapePlant
@@ -38,7 +39,7 @@ def adaptix_adapters():
     # cyclic-sgd: the same N-parameter rule with f and d from the options.
     return {"sgd-tanh": CyclicSGD, "sgd-sign": SignSGD, "cyclic-sgd": CyclicSGD,
             # beyond the paper (docs/adapters.md); the peers' libraries are imported only when built
-            "tracking-spsa": TrackingSPSA, "spsa": SPSA, "esc": ExtremumSeeking, "cma": CMAES,
+            "tracking-spsa": TrackingSPSA, "trend-spsa": TrendSPSA, "spsa": SPSA, "esc": ExtremumSeeking, "cma": CMAES,
             "bo": BayesianOptimisation, "nevergrad:*": NevergradAdapter}
 
 

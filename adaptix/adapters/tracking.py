@@ -160,13 +160,17 @@ class TrackingSPSA(Adapter):
         else:
             sign = -1.0
         o = self.options
-        lo, hi, ratio = o.c_min * self._settle(), o.c_max, o.c_ratio
+        lo, hi, ratio = self._probe_floor(), o.c_max, o.c_ratio
         x = []
         for xi, r, di in zip(self._x, self._rho, self._delta):
             c = ratio * r
             v = xi + sign * (hi if c > hi else (lo if c < lo else c)) * di
             x.append(1.0 if v > 1.0 else (0.0 if v < 0.0 else v))
         return self.box.from_unit(x)
+
+    def _probe_floor(self) -> float:
+        """Smallest perturbation c_i now: c_min, settled (a subclass may raise it)."""
+        return self.options.c_min * self._settle()
 
     def _settle(self) -> float:
         """Factor on the floors c_min and rho_min: T / (T + k) after k iterations without

@@ -35,22 +35,23 @@ def add_parser(sub) -> None:
 
 
 def parse_change(text: str) -> dict:
-    """``301:gait.hip_angular_velocity_deg_s=70`` -> a schedule step; VALUE is read as ``--set`` reads it
-    (:func:`adaptix.runs.config.parse_set`: a TOML value, else a bare string)."""
-    from ..runs.config import parse_set
+    """``301:gait.hip_angular_velocity_deg_s=70`` -> a schedule step."""
+    import json
 
-    usage = (f"--change {text!r}: expected BLOCK:(plant|gait).SETTING=VALUE, "
-             "e.g. 301:gait.hip_angular_velocity_deg_s=70")
-    block, _, assignment = text.partition(":")
     try:
-        key, value = parse_set(assignment)
-        block_number = int(block)
+        block, rest = text.split(":", 1)
+        target, value = rest.split("=", 1)
+        where, setting = target.split(".", 1)
+        if where not in ("plant", "gait"):
+            raise ValueError
+        try:
+            parsed = json.loads(value)
+        except json.JSONDecodeError:
+            parsed = value
+        return {"block": int(block), f"{where}_settings": {setting: parsed}}
     except ValueError:
-        raise ValueError(usage) from None
-    where, _, setting = key.partition(".")
-    if where not in ("plant", "gait") or not setting:
-        raise ValueError(usage)
-    return {"block": block_number, f"{where}_settings": {setting: value}}
+        raise ValueError(f"--change {text!r}: expected BLOCK:(plant|gait).SETTING=VALUE, "
+                         f"e.g. 301:gait.hip_angular_velocity_deg_s=70") from None
 
 
 def main(args) -> int:
