@@ -290,7 +290,7 @@ class Plant(ABC):
         return None
 
     def start_recording(self, fps: float = 30.0) -> None:
-        """Record what the robot does from now on (for :mod:`adaptix.animation`), ``fps`` frames
+        """Record what the robot does from now on (for :mod:`adaptix.sim.animation`), ``fps`` frames
         per simulated second, until :meth:`stop_recording`. Plants that can draw themselves
         override both; the default says the plant cannot."""
         raise NotImplementedError(f"plant {type(self).__name__} cannot record")
@@ -299,7 +299,7 @@ class Plant(ABC):
         """Stop recording and return the frames: ``t_s`` (n,), ``segments`` (n, k, 2, 3) world
         coordinates (m) of k line segments per frame, ``segment_kinds`` (k,) strings (trunk,
         thigh, shank, foot, piston, ...), optionally ``ground_x``, ``ground_z`` (m,) the ground
-        profile (m) and ``contacts`` (n, legs) bool (:func:`adaptix.animation.check_trajectory`)."""
+        profile (m) and ``contacts`` (n, legs) bool (:func:`adaptix.sim.animation.check_trajectory`)."""
         raise NotImplementedError(f"plant {type(self).__name__} cannot record")
 
     def close(self) -> None:

@@ -35,23 +35,22 @@ def add_parser(sub) -> None:
 
 
 def parse_change(text: str) -> dict:
-    """``301:gait.hip_angular_velocity_deg_s=70`` -> a schedule step."""
-    import json
+    """``301:gait.hip_angular_velocity_deg_s=70`` -> a schedule step; VALUE is read as ``--set`` reads it
+    (:func:`adaptix.runs.config.parse_set`: a TOML value, else a bare string)."""
+    from ..runs.config import parse_set
 
+    usage = (f"--change {text!r}: expected BLOCK:(plant|gait).SETTING=VALUE, "
+             "e.g. 301:gait.hip_angular_velocity_deg_s=70")
+    block, _, assignment = text.partition(":")
     try:
-        block, rest = text.split(":", 1)
-        target, value = rest.split("=", 1)
-        where, setting = target.split(".", 1)
-        if where not in ("plant", "gait"):
-            raise ValueError
-        try:
-            parsed = json.loads(value)
-        except json.JSONDecodeError:
-            parsed = value
-        return {"block": int(block), f"{where}_settings": {setting: parsed}}
+        key, value = parse_set(assignment)
+        block_number = int(block)
     except ValueError:
-        raise ValueError(f"--change {text!r}: expected BLOCK:(plant|gait).SETTING=VALUE, "
-                         f"e.g. 301:gait.hip_angular_velocity_deg_s=70") from None
+        raise ValueError(usage) from None
+    where, _, setting = key.partition(".")
+    if where not in ("plant", "gait") or not setting:
+        raise ValueError(usage)
+    return {"block": block_number, f"{where}_settings": {setting: value}}
 
 
 def main(args) -> int:

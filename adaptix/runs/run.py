@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..animation import can_record, save_trajectory, trajectory_path
+from ..sim.animation import can_record, save_trajectory, trajectory_path
 from .config import ConfigError, RunConfig
 from .loop import BlockRow, run_online, steady_state_window
 from .provenance import run_versions, version_differences
@@ -236,7 +236,7 @@ def run_to_dir(
     blocks.csv.
 
     Blocks in ``record_blocks`` are recorded into ``trajectories/block_NNNN.npz``
-    (:mod:`adaptix.animation`); a plant that cannot record is refused before block 1.
+    (:mod:`adaptix.sim.animation`); a plant that cannot record is refused before block 1.
     """
     own_setup = setup is None
     setup = setup or resolve(config)

@@ -269,7 +269,7 @@ class UPedPlant(SimulatedPlant):
         """
         if self.settings.kernel == "numba":
             if NUMBA_MISSING:
-                raise ImportError(NUMBA_MISSING)
+                raise ImportError(f"{NUMBA_MISSING}, or set kernel = 'python'")
             step, end_of_sample = kernel.step, kernel.end_of_sample
         else:
             step, end_of_sample = kernel.interpreted_step, kernel.interpreted_end_of_sample

@@ -228,7 +228,7 @@ def test_claims_keep_two_processes_off_one_unit_and_lapse_when_the_holder_died(s
     import sys
     import time
 
-    from adaptix.runs.store import _proc_state
+    from adaptix.runs.store.claims import _proc_state
 
     child = subprocess.Popen([sys.executable, "-c", "pass"])  # exits at once; not reaped yet: a zombie
     try:

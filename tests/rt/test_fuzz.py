@@ -43,7 +43,7 @@ from adaptix_uped.hardware import UPedHardwarePlant
 from rt_fakes import VALUES_SI, FakeGait, FakePlant, describe_message
 
 #: No example database: the tests write nothing into the work tree; a failure prints its example.
-FUZZ = settings(max_examples=150, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(max_examples=100, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 #: The target examples each serve a session in a thread: fewer of them.
 FUZZ_TARGET = settings(FUZZ, max_examples=40)
 

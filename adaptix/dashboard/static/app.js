@@ -311,7 +311,8 @@ function buildExperiment(root, exp) {
       : "Mean cost per block over the runs, band = one standard deviation (Figure 5)", {wide: true}));
   }
   panels.append(panel("panel-stats", exp.kind === "montecarlo" ? "Steady-state statistics (Table 2's columns)"
-                : exp.kind === "compare" ? "Adapters compared (as adaptix compare prints them)" : "Statistics"));
+                : exp.kind === "compare" ? "Adapters compared (as adaptix compare prints them)" : "Statistics",
+                       {wide: exp.kind === "compare"}));
   if (exp.kind !== "run") panels.append(panel("panel-units", "Work units"));
   panels.append(panel("panel-config", "Config and provenance", {wide: true}));
   if (unit) {
@@ -448,10 +449,11 @@ function drawPath(exp, told) {
   }
   const [x, y] = thin(told.map(b => b.values[names[0]]), told.map(b => b.values[names[1]]));
   drawGrid(plotDiv(node, "path-plot"), sweep, exp.parameters, `path-${exp.id}`, [
-    {x, y, mode: "lines", name: "the run, block by block", line: {color: "#fff", width: 1.5}},
-    {x: x.slice(0, 1), y: y.slice(0, 1), mode: "markers", name: "block 1", marker: {color: "#fff", size: 9, symbol: "square"}},
+    {x, y, mode: "lines", name: "the run, block by block", line: {color: "#ff9f1c", width: 1.5}},
+    {x: x.slice(0, 1), y: y.slice(0, 1), mode: "markers", name: "block 1",
+     marker: {color: "#fff", size: 10, symbol: "square", line: {color: "#000", width: 1}}},
     {x: x.slice(-1), y: y.slice(-1), mode: "markers", name: `block ${told[told.length - 1].block}`,
-     marker: {color: "#ffb000", size: 11, symbol: "diamond"}},
+     marker: {color: "#00d5ff", size: 12, symbol: "diamond", line: {color: "#000", width: 1}}},
   ]);
 }
 
