@@ -66,7 +66,6 @@ def kernel_compiler(*sources: str | Path) -> Callable:
         finally:
             _numba_config.CACHE_DIR = saved
 
-    njit.cache_dir = folder
     return njit
 
 

@@ -28,9 +28,10 @@ class GaitSamples:
     swing: np.ndarray
 
 
-def per_sample(function: Callable, t_s: np.ndarray, values_si: Mapping[str, float]) -> np.ndarray:
+def per_sample(function: Callable, t_s: np.ndarray, values_si: Mapping[str, float]) -> np.ndarray | None:
     """``function(t, values_si)`` over the times ``t_s`` (n,): one call on the column of times when it
-    broadcasts to n rows, else one call per time. Rows of None (a gait that does not say) stay None."""
+    broadcasts to n rows, else one call per time; None when the function answers None (a gait that
+    does not say)."""
     try:
         out = function(t_s[:, None], values_si)
         if out is None:
