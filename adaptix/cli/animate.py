@@ -7,6 +7,8 @@ from pathlib import Path
 
 
 def add_parser(sub) -> None:
+    from .numbers import BLOCK_NUMBER, POSITIVE
+
     p = sub.add_parser(
         "animate", help="animate one block of a run (GIF or MP4): the robot's legs, pistons, ground",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -21,12 +23,12 @@ def add_parser(sub) -> None:
         "  adaptix animate adaptix-runs/<run-dir>/trajectories/block_0300.npz --speed 0.5",
     )
     p.add_argument("run", type=Path, help="a run folder (with summary.json) or a recording (.npz)")
-    p.add_argument("--block", type=int, help="block number (1-based); needed with a run folder")
+    p.add_argument("--block", type=BLOCK_NUMBER, help="block number (1-based); needed with a run folder")
     p.add_argument("--out", type=Path, help="animation file, .gif or .mp4 (default: RUN/animations/block_NNNN.gif)")
-    p.add_argument("--speed", type=float, default=1.0, help="playback speed, times real time (default 1)")
+    p.add_argument("--speed", type=POSITIVE, default=1.0, help="playback speed, times real time (default 1)")
     p.add_argument("--view", choices=["auto", "side", "both"], default="auto",
                    help="side view only, or side and top; auto: top too when the robot moves sideways")
-    p.add_argument("--fps", type=float, default=20.0, help="frames per simulated second when replaying (default 20)")
+    p.add_argument("--fps", type=POSITIVE, default=20.0, help="frames per simulated second when replaying (default 20)")
     p.add_argument("--frame-png", type=Path, help="also write the middle frame as a PNG")
     p.set_defaults(func=main)
 

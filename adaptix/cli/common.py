@@ -14,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 # the grammar of --set and the signal's exit code belong to the run machinery; imported here for one release
 from ..runs.config import parse_set
 from ..runs.signals import exit_code_of_signal  # noqa: F401
+from .numbers import SEED, WORKERS
 
 err = Console(stderr=True, highlight=False, soft_wrap=True)  # messages keep their lines: paths are not cut
 
@@ -62,7 +63,7 @@ def add_run_options(p: argparse.ArgumentParser, *, adapter: bool = True) -> None
     p.add_argument("--gait", help=f"gait name (default: {config_default('gait')})")
     if adapter:
         p.add_argument("--adapter", help=f"adapter name (default: {config_default('adapter')})")
-    p.add_argument("--seed", type=int, help=f"random seed of the experiment (default: {config_default('seed')})")
+    p.add_argument("--seed", type=SEED, help=f"random seed of the experiment (default: {config_default('seed')})")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_values",
                    help="set any run-config key, dotted for tables, VALUE as in TOML (repeatable), e.g. "
                    "--set plant_settings.slope_deg=6 --set parameters.stride_angle.initial=14")
@@ -76,7 +77,7 @@ def add_execution_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--executor", choices=["local", "dask", "serial"], default="local",
                    help="local (the default): a process pool over all cores; dask: a Dask cluster; "
                    "serial: this process")
-    g.add_argument("--workers", type=int, help="local pool size (default: all cores)")
+    g.add_argument("--workers", type=WORKERS, help="local pool size (default: all cores)")
     g.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 "
                    "(default with --executor dask: a local cluster)")
     add_store_options(g)

@@ -7,6 +7,7 @@ import argparse
 
 def add_parser(sub) -> None:
     from .common import add_execution_options, add_run_options
+    from .numbers import COST, COUNT
 
     p = sub.add_parser(
         "montecarlo", help="K seeded online runs: per-block mean/std, steady-state statistics, Figure 5/6 plot",
@@ -22,13 +23,13 @@ def add_parser(sub) -> None:
         "  adaptix montecarlo --plant landscape --runs 20 --optimum 0.2513",
     )
     add_run_options(p)
-    p.add_argument("--runs", type=int, default=50, help="independent runs (the paper: 50)")
-    p.add_argument("--blocks", type=int, help="blocks per run (default: the config's, 300)")
+    p.add_argument("--runs", type=COUNT, default=50, help="independent runs (the paper: 50)")
+    p.add_argument("--blocks", type=COUNT, help="blocks per run (default: the config's, 300)")
     p.add_argument("--change", action="append", default=[], metavar="BLOCK:(plant|gait).SETTING=VALUE",
                    help="a schedule step: change a setting at the start of BLOCK (repeatable)")
-    p.add_argument("--optimum", type=float, help="optimum CoT for the final window (e.g. a sweep's minimum): "
+    p.add_argument("--optimum", type=COST, help="optimum CoT for the final window (e.g. a sweep's minimum): "
                    "gives the excess in percent")
-    p.add_argument("--optimum-before", type=float, help="optimum CoT for the window before the first change")
+    p.add_argument("--optimum-before", type=COST, help="optimum CoT for the window before the first change")
     p.add_argument("--name", help="experiment name in the store")
     add_execution_options(p)
     p.set_defaults(func=main)

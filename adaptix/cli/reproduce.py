@@ -10,6 +10,9 @@ import sys
 
 def add_parser(sub) -> None:
     from .common import add_execution_options
+    from .numbers import COUNT, DURATION_S, SEED, Number
+
+    table2_row = Number(int, 0, 9)  # Table 2 has ten rows
 
     p = sub.add_parser(
         "reproduce", help="the paper's Tables 2-3 and Figures 3-6 on a simulated robot (default: UPed), as a report",
@@ -27,15 +30,15 @@ def add_parser(sub) -> None:
     p.add_argument("config", nargs="?", help="TOML base run config (plant, gait, adapter, settings)")
     p.add_argument("--quick", action="store_true", help="same as --scale quick")
     p.add_argument("--scale", choices=["quick", "medium", "paper"], default="paper")
-    p.add_argument("--runs", type=int, help="override the scale's runs per condition")
-    p.add_argument("--blocks", type=int, help="override the scale's blocks per online run")
-    p.add_argument("--duration", type=float, help="override the scale's simulated seconds per grid point")
-    p.add_argument("--conditions", type=int, nargs="*", help="rows of Table 2 to run (0-9; default all)")
+    p.add_argument("--runs", type=COUNT, help="override the scale's runs per condition")
+    p.add_argument("--blocks", type=COUNT, help="override the scale's blocks per online run")
+    p.add_argument("--duration", type=DURATION_S, help="override the scale's simulated seconds per grid point")
+    p.add_argument("--conditions", type=table2_row, nargs="*", help="rows of Table 2 to run (0-9; default all)")
     p.add_argument("--no-speed-changes", action="store_true", help="skip Table 3")
     p.add_argument("--sweeps-only", action="store_true",
                    help="the grid sweeps alone (optima, Figures 3-4), no online runs: what a model is fitted to "
                    "without seeing the online results it is validated on; a later run with --resume reuses them")
-    p.add_argument("--seed", type=int, help="base seed")
+    p.add_argument("--seed", type=SEED, help="base seed")
     p.add_argument("--report", type=Path, help="where the Markdown report goes (default: OUT/report.md); "
                    "figures and CSV tables stay in OUT")
     add_execution_options(p)

@@ -8,6 +8,8 @@ from pathlib import Path
 
 
 def add_parser(sub) -> None:
+    from .numbers import STORE_ID
+
     p = sub.add_parser("runs", help="list and export experiments in the run store",
                        description="List the experiments of the run store, show one, or export its work "
                        "units or per-block records as CSV.")
@@ -16,9 +18,9 @@ def add_parser(sub) -> None:
     rs = p.add_subparsers(dest="runs_command", metavar="ACTION")
     rs.add_parser("list", help="one line per experiment (the default)")
     show = rs.add_parser("show", help="config, status and statistics of one experiment")
-    show.add_argument("id", type=int)
+    show.add_argument("id", type=STORE_ID)
     export = rs.add_parser("export", help="an experiment's units or blocks as CSV")
-    export.add_argument("id", type=int)
+    export.add_argument("id", type=STORE_ID)
     export.add_argument("--what", choices=["units", "blocks"], default="units")
     export.add_argument("-o", "--output", type=Path, help="CSV file (default: standard output)")
     p.set_defaults(func=main)

@@ -13,6 +13,7 @@ import re
 import pytest
 
 from adaptix.cli import build_parser, main
+from adaptix.cli.numbers import Number
 
 
 def _subcommands() -> dict[str, argparse.ArgumentParser]:
@@ -65,7 +66,7 @@ def test_every_subcommand_refuses_an_unknown_flag(command, capsys):
 def _checked_option(parser: argparse.ArgumentParser):
     """The first option of ``parser`` whose value argparse checks (a number or a choice), if any."""
     for action in parser._actions:
-        if action.option_strings and action.nargs is None and (action.type in (int, float) or action.choices):
+        if action.option_strings and action.nargs is None and (isinstance(action.type, Number) or action.choices):
             return action
     return None
 
