@@ -10,9 +10,46 @@ values reach a plant.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Iterator, Mapping
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+
+#: Significant digits of every value printed with its unit (summaries, tables, plot labels).
+SIGNIFICANT_DIGITS = 4
+
+# a working unit that is a multiple of an SI unit, as the paper writes pressures: "1e5 Pa", "1e-3 m"
+_SCALED_UNIT = re.compile(r"^\s*(?P<scale>[0-9.]+e[+-]?[0-9]+)\s+(?P<base>\S.*)$")
+
+
+def _significant(x: float, digits: int) -> str:
+    """``x`` to ``digits`` significant digits, trailing zeros dropped, the exponent as people write
+    it (``2.763e5``, not ``2.763e+05``)."""
+    text = f"{x:.{digits}g}"
+    mantissa, e, exponent = text.partition("e")
+    return f"{mantissa}e{int(exponent)}" if e else text
+
+
+def format_quantity(value: float, unit: str, digits: int = SIGNIFICANT_DIGITS) -> str:
+    """A value in its working unit, written as a person reads it: ``12.36 deg``, and a value in a
+    scaled unit with the scale folded in (``2.763`` in ``1e5 Pa`` is ``2.763e5 Pa``), never a
+    value followed by a unit that is itself a number. The working units adapters see are unchanged;
+    this is only how they are printed."""
+    if not math.isfinite(value):
+        return f"{value} {unit}".strip()
+    scaled = _SCALED_UNIT.match(unit)
+    if scaled:
+        return f"{_significant(value * float(scaled['scale']), digits)} {scaled['base']}"
+    if unit in ("", "1"):
+        return _significant(value, digits)
+    return f"{_significant(value, digits)} {unit}"
+
+
+def unit_label(unit: str) -> str:
+    """A working unit as an axis or column label: ``deg``, and ``x1e5 Pa`` for a scaled unit (the
+    paper's "x10^5 Pa": the numbers on the axis are multiples of 1e5 Pa)."""
+    return f"x{unit.strip()}" if _SCALED_UNIT.match(unit) else unit
 
 
 class ParameterSpec(BaseModel):
@@ -134,7 +171,8 @@ class ParameterSpace:
             v = float(values[spec.name])
             if not (math.isfinite(v) and spec.lower <= v <= spec.upper):
                 raise ValueError(
-                    f"parameter {spec.name!r} = {v} {spec.unit} is outside [{spec.lower}, {spec.upper}]"
+                    f"parameter {spec.name!r} = {format_quantity(v, spec.unit)} is outside "
+                    f"[{format_quantity(spec.lower, spec.unit)}, {format_quantity(spec.upper, spec.unit)}]"
                 )
 
     def to_dicts(self) -> list[dict]:

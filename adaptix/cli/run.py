@@ -13,6 +13,8 @@ from .common import add_run_options, config_default, fail, run_overrides
 
 
 def add_parser(sub) -> None:
+    from .numbers import COUNT
+
     p = sub.add_parser(
         "run",
         help="run the online adaptation loop (default: the paper's main case)",
@@ -21,7 +23,7 @@ def add_parser(sub) -> None:
     )
     add_run_options(p)
     p.add_argument("--metric", help="cost metric name (default: the plant's own)")
-    p.add_argument("--blocks", type=int, help=f"number of blocks (default: {config_default('blocks')})")
+    p.add_argument("--blocks", type=COUNT, help=f"number of blocks (default: {config_default('blocks')})")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.add_argument("--record-blocks", type=_block_list, default=(), metavar="N[,M...]",
                    help="record these blocks into trajectories/block_NNNN.npz for adaptix animate")
@@ -55,6 +57,7 @@ def add_output_options(p) -> None:
 
 
 def main(args) -> int:
+    from ..parameters import format_quantity
     from ..plant import PlantFault
     from ..runs.config import ConfigError, load_config, validate_config
     from ..runs.loop import ReplayMismatch, RunAborted
@@ -120,8 +123,8 @@ def main(args) -> int:
     s = result.summary
     out = Console(file=sys.stdout)
     units = {p["name"]: p["unit"] for p in s["parameters"]}
-    start = ", ".join(f"{p['name']} {p['initial']:g} {p['unit']}" for p in s["parameters"])
-    final = ", ".join(f"{k} {v:.3f} {units[k]}" for k, v in s["final_parameters"].items())
+    start = ", ".join(f"{p['name']} {format_quantity(p['initial'], p['unit'])}" for p in s["parameters"])
+    final = ", ".join(f"{k} {format_quantity(v, units[k])}" for k, v in s["final_parameters"].items())
     out.print(f"blocks: {s['blocks_completed']} ({s['invalid_attempts']} invalid attempts)", highlight=False)
     out.print(f"start:  {start}", highlight=False)
     out.print(f"final:  {final}", highlight=False)

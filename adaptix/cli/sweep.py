@@ -10,6 +10,8 @@ QUICK_DURATION_S = 15.0
 
 
 def add_parser(sub) -> None:
+    from .numbers import COUNT, COUNT_OR_NONE, DURATION_S
+
     p = sub.add_parser(
         "sweep", help="mean CoT over a parameter grid, its minima and a heat map",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -25,11 +27,11 @@ def add_parser(sub) -> None:
     p.add_argument("--grid", action="append", metavar="NAME=LO:HI:STEP",
                    help="a swept parameter in its working unit (repeat for each); default: the adapted "
                    "parameters over their bounds")
-    p.add_argument("--duration", type=float, help="simulated seconds per point and repeat (default 180, the "
+    p.add_argument("--duration", type=DURATION_S, help="simulated seconds per point and repeat (default 180, the "
                    f"paper's 3 minutes; {QUICK_DURATION_S:g} with --quick)")
-    p.add_argument("--repeats", type=int, default=1,
+    p.add_argument("--repeats", type=COUNT, default=1,
                    help="restarts with different seeds per point, averaged (default: 1)")
-    p.add_argument("--warmup-blocks", type=int, default=1, help="blocks walked before counting (default: 1)")
+    p.add_argument("--warmup-blocks", type=COUNT_OR_NONE, default=1, help="blocks walked before counting (default: 1)")
     p.add_argument("--quick", action="store_true", help="a coarse grid of short simulations")
     p.add_argument("--noise", action="store_true", help="keep the plant's CoT measurement noise "
                    "(default: a clean sweep, cost_noise_std = 0)")
@@ -95,10 +97,12 @@ def main(args) -> int:
 
         heatmap(result, out / "heatmap.png", trajectories=trajectories,
                 title=f"{config.plant}: mean CoT, {duration:g} s per point")
-    print(f"{'cost':>8}  " + "  ".join(f"{a.name} ({a.unit})" for a in axes))
+    from ..parameters import format_quantity
+
+    print(f"{'cost':>8}  " + "  ".join(f"{a.name:>16}" for a in axes))
     for k, m in enumerate(result.minima):
         tag = "global" if k == 0 else "local"
-        print(f"{m['cost']:8.4f}  " + "  ".join(f"{m[a.name]:>{len(a.name) + len(a.unit) + 3}g}" for a in axes)
+        print(f"{m['cost']:8.4f}  " + "  ".join(f"{format_quantity(m[a.name], a.unit):>16}" for a in axes)
               + f"  {tag}")
     print(f"results: {out} (experiment {result.experiment_id} in {args.store})")
     fell = len(result.points) - result.valid_points

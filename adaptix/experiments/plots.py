@@ -11,12 +11,14 @@ matplotlib.use("Agg")  # files only: no display on robots' control PCs or CI
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..parameters import unit_label  # noqa: E402
 from .stats import per_block_band  # noqa: E402
 from .sweep import SweepResult  # noqa: E402
 
 
 def _label(axis) -> str:
-    return f"{axis.name.replace('_', ' ')} ({axis.unit})" if axis.unit else axis.name.replace("_", " ")
+    name = axis.name.replace("_", " ")
+    return f"{name} ({unit_label(axis.unit)})" if axis.unit else name
 
 
 def heatmap(result: SweepResult, path: Path, *, title: str = "",

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 from pydantic import ValidationError
 
-from ..parameters import ParameterSpace, ParameterSpec
+from ..parameters import ParameterSpace, ParameterSpec, format_quantity
 from ..plant import Gait, GaitMismatchError, Plant, fit_gait
 from ..registry import Registry, UnknownNameError, default_registry
 from .config import ConfigError, RunConfig, format_validation_error
@@ -196,8 +196,8 @@ def _check_safe_bounds(config: RunConfig, plant: Plant, specs: Mapping[str, Para
             else:
                 where = f"parameters.{name}"
             raise ConfigError(
-                f"{where}: {value:g} {spec.unit} widens the safe set of plant {config.plant!r} "
-                f"[{lower:g}, {upper:g}] {spec.unit}; a range may only narrow it"
+                f"{where}: {format_quantity(value, spec.unit)} widens the safe set of plant {config.plant!r} "
+                f"[{format_quantity(lower, spec.unit)}, {format_quantity(upper, spec.unit)}]; a range may only narrow it"
             )
 
 

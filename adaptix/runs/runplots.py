@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only: no display on robots' control PCs or CI
 import matplotlib.pyplot as plt  # noqa: E402
+from ..parameters import unit_label  # noqa: E402
 
 
 def run_traces(blocks: Sequence[int], costs: Sequence[float],
@@ -32,7 +33,7 @@ def run_traces(blocks: Sequence[int], costs: Sequence[float],
     fig, axes = plt.subplots(n, 1, figsize=(6.4, 2.2 * n + 0.6), dpi=120, sharex=True, squeeze=False)
     for ax, (name, (values, unit)) in zip(axes[:, 0], parameters.items()):
         ax.plot(blocks, values, lw=0.8, color="C1")
-        ax.set_ylabel(f"{name.replace('_', ' ')}\n({unit})" if unit else name.replace("_", " "), fontsize=8)
+        ax.set_ylabel(f"{name.replace('_', ' ')}\n({unit_label(unit)})" if unit else name.replace("_", " "), fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("block")
     axes[0, 0].set_title(title, fontsize=9)

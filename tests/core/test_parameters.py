@@ -63,3 +63,19 @@ def test_overrides_are_validated():
     assert spec().with_overrides(initial=20.0).initial == 20.0
     with pytest.raises(ValidationError):
         spec().with_overrides(initial=40.0)
+
+
+def test_values_with_units_read_as_people_write_them():
+    from adaptix.parameters import format_quantity, unit_label
+
+    # a scaled working unit folds its scale in: never "4 1e5 Pa", which reads as two numbers
+    assert format_quantity(4.0, "1e5 Pa") == "4e5 Pa"
+    assert format_quantity(2.7634, "1e5 Pa") == "2.763e5 Pa"
+    assert format_quantity(0.5, "1e5 Pa") == "5e4 Pa"
+    # one rule everywhere: four significant digits, trailing zeros dropped
+    assert format_quantity(12.3567, "deg") == "12.36 deg"
+    assert format_quantity(12.0, "deg") == "12 deg"
+    assert format_quantity(30.0, "N m/rad") == "30 N m/rad"
+    assert format_quantity(0.123456, "1") == "0.1235"  # dimensionless: no unit
+    assert format_quantity(1.5e-5, "m") == "1.5e-5 m"
+    assert unit_label("1e5 Pa") == "x1e5 Pa" and unit_label("deg") == "deg"
