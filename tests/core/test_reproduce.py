@@ -106,7 +106,8 @@ def _two_valley_condition(final_points):
 
 
 def test_agreement_counts_the_targets_and_the_runs_outside_the_optimum_valley():
-    from adaptix.experiments.reproduce import agreement, paper_conditions
+    from adaptix.experiments.reproduce import paper_conditions
+    from adaptix.experiments.report import agreement
 
     result = _two_valley_condition([(15.2, 2.6), (14.0, 3.0), (16.8, 5.9)])
     rows = {row["target"].split(",")[0]: row for row in agreement([result], [], paper_conditions("uped"))}
