@@ -214,6 +214,8 @@ class StoreReader:
         out = {**e, "units": units, "adapter": adapter_label(e), "conditions": self.conditions(run),
                "units_planned": planned_units(e), "parameters": self.parameter_units(run),
                "live_source": "folder" if _is_live_run(e) and self._folder_rows(e) is not None else "store"}
+        if e["kind"] == "run":
+            out["recordings"] = recorded_blocks(e["name"])
         if on_sweep is not None:
             out["on_sweep"] = on_sweep  # the run's path is drawn on its heat map (Figure 4)
         if e["kind"] == "sweep":
@@ -267,6 +269,23 @@ class StoreReader:
                           **{name: dict(zip(("mean", "std"), (a.tolist() for a in per_block_band(s))))
                              for name, s in series.items()}}
         return {"groups": out, "parameters": self.parameter_units(run_config(e))}
+
+    def recording(self, exp_id: int, block: int) -> dict[str, Any]:
+        """A recorded block of a run (``adaptix run --record-blocks``) from its folder:
+        frame times (s), segment kinds, every frame's segment end points (m, x forward,
+        y left, z up), foot contacts and the ground profile where recorded."""
+        from ..sim.animation import TrajectoryError, load_trajectory, trajectory_path
+
+        with self.store() as store:
+            e = store.experiment(exp_id)
+        path = trajectory_path(e["name"], block)
+        if e["kind"] != "run" or not path.is_file():
+            raise KeyError(f"experiment {exp_id} has no recording of block {block}")
+        try:
+            trajectory = load_trajectory(path)
+        except (TrajectoryError, OSError, ValueError) as exc:
+            raise ValueError(f"the recording {path} cannot be read ({exc})") from None
+        return {"block": block, **{k: v.tolist() for k, v in trajectory.items()}}
 
     def export_csv(self, exp_id: int, what: str) -> str:
         """Exactly what ``adaptix runs export ID --what WHAT`` writes (RunStore.export_csv)."""
@@ -374,6 +393,18 @@ def unit_aggregates(conn: sqlite3.Connection, exp_id: int | None = None) -> dict
             f" FROM blocks b {where} GROUP BY experiment_id, unit_key", params):
         out.setdefault(exp, {})[key] = (count, best, final)
     return out
+
+
+def recorded_blocks(run_folder: str) -> list[int]:
+    """The blocks a run recorded (``trajectories/block_NNNN.npz`` in its folder)."""
+    from ..sim.animation import trajectory_path
+
+    folder = trajectory_path(run_folder, 1).parent
+    try:
+        names = [p.stem for p in folder.glob("block_*.npz")]
+    except OSError:
+        return []
+    return sorted(int(n.removeprefix("block_")) for n in names if n.removeprefix("block_").isdigit())
 
 
 def _is_live_run(e: dict[str, Any]) -> bool:

@@ -12,6 +12,8 @@ Routes (every one a GET; there is no route that writes):
 - ``/api/experiments/{id}/blocks?unit=KEY&after=N``: one unit's block attempts
   after block ``N``, the ones the page does not have yet;
 - ``/api/experiments/{id}/band``: a batch's mean and band per block;
+- ``/api/experiments/{id}/recordings/{block}``: a run's recorded block (from its folder),
+  played back in 3-D by the page;
 - ``/api/experiments/{id}/export.csv?what=blocks|units``: the store's export.
 
 An experiment that cannot be read (deleted, damaged while served) answers with
@@ -123,6 +125,10 @@ def create_app(store_path: str | Path) -> Starlette:
         return _JSON(await run_in_threadpool(reader.band, exp_id(request)))
 
     @_guarded
+    async def recording(request: Request) -> Response:
+        return _JSON(await run_in_threadpool(reader.recording, exp_id(request), int(request.path_params["block"])))
+
+    @_guarded
     async def export(request: Request) -> Response:
         what = request.query_params.get("what", "blocks")
         if what not in ("blocks", "units"):
@@ -141,6 +147,7 @@ def create_app(store_path: str | Path) -> Starlette:
         Route("/api/experiments/{exp_id:int}", experiment),
         Route("/api/experiments/{exp_id:int}/blocks", blocks),
         Route("/api/experiments/{exp_id:int}/band", band),
+        Route("/api/experiments/{exp_id:int}/recordings/{block:int}", recording),
         Route("/api/experiments/{exp_id:int}/export.csv", export),
     ]
     app = Starlette(routes=routes)

@@ -79,6 +79,37 @@ def start_live_run(path: Path, folder: Path, seed: int):
     return exp_id, BlocksWriter(folder / "blocks.csv", ["stride_angle", "touchdown_pressure"])
 
 
+def write_recorded_run(path: Path, folder: Path, blocks: int = 4, recorded: int = 2) -> int:
+    """A finished run whose folder holds a recording of block ``recorded`` (as ``--record-blocks``
+    leaves it): a stick robot of a trunk and two legs walking 0.2 m in 1 s, feet down in turn."""
+    import numpy as np
+
+    from adaptix.sim.animation import save_trajectory, trajectory_path
+
+    t = np.linspace(0.0, 1.0, 21)
+    segments = np.zeros((t.size, 5, 2, 3))
+    for i, ti in enumerate(t):
+        x = 0.2 * ti
+        hips = [(x + 0.1, 0.3), (x - 0.1, 0.3)]
+        segments[i, 0] = [[x - 0.15, 0, 0.3], [x + 0.15, 0, 0.3]]  # trunk
+        for leg, (hx, hz) in enumerate(hips):
+            swing = 0.05 * np.sin(2 * np.pi * ti + np.pi * leg)
+            knee, foot = [hx + swing / 2, 0, 0.15], [hx + swing, 0, 0.0]
+            segments[i, 1 + 2 * leg] = [[hx, 0, hz], knee]  # thigh
+            segments[i, 2 + 2 * leg] = [knee, foot]  # shank
+    contacts = np.array([[np.sin(2 * np.pi * ti) <= 0, np.sin(2 * np.pi * ti) > 0] for ti in t])
+    trajectory = {"t_s": t, "segments": segments, "segment_kinds": np.array(["trunk", "thigh", "foot", "thigh", "foot"]),
+                  "contacts": contacts, "ground_x": np.array([-0.5, 1.0]), "ground_z": np.array([0.0, 0.0])}
+    rows = synthetic_rows(blocks, seed=9)
+    with RunStore(path) as store:
+        exp_id = store.create_experiment("run", str(folder), {"plant": "landscape", "gait": "trot",
+                                                               "adapter": "sgd-tanh"}, seed=9)
+        save_trajectory(trajectory_path(folder, recorded), trajectory)
+        store.save_result(exp_id, "run", run_result(rows), rows)
+        store.set_status(exp_id, "complete")
+    return exp_id
+
+
 def file_digest(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 

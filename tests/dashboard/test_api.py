@@ -23,7 +23,7 @@ from adaptix.dashboard import DashboardError, check_store, create_app, is_loopba
 from adaptix.runs.store import SCHEMA_VERSION, RunStore  # noqa: E402
 
 from conftest import (BATCH_BLOCKS, BATCH_RUNS, RUN_BLOCKS, file_digest, run_result, start_live_run,  # noqa: E402
-                      synthetic_rows)
+                      synthetic_rows, write_recorded_run)
 
 
 @pytest.fixture(scope="module")
@@ -143,6 +143,21 @@ def test_an_experiment_damaged_while_served_is_that_requests_error_only(store_pa
         assert response.status_code == 500 and "the store could not be read" in response.json()["error"]
         assert c.get("/api/experiments").status_code == 200
         assert len(c.get("/api/experiments/3/blocks?unit=run=0001").json()["blocks"]) == BATCH_BLOCKS
+
+
+def test_a_recorded_block_comes_from_the_runs_folder(tmp_path):
+    from adaptix.sim.animation import load_trajectory, trajectory_path
+
+    path = tmp_path / "rec.db"
+    exp_id = write_recorded_run(path, tmp_path / "run", recorded=2)
+    with TestClient(create_app(path)) as c:
+        assert c.get(f"/api/experiments/{exp_id}").json()["recordings"] == [2]
+        body = c.get(f"/api/experiments/{exp_id}/recordings/2").json()
+        saved = load_trajectory(trajectory_path(tmp_path / "run", 2))
+        assert body["segments"] == saved["segments"].tolist() and body["t_s"] == saved["t_s"].tolist()
+        assert body["segment_kinds"] == ["trunk", "thigh", "foot", "thigh", "foot"] and len(body["contacts"]) == 21
+        missing = c.get(f"/api/experiments/{exp_id}/recordings/3")
+        assert missing.status_code == 404 and "no recording of block 3" in missing.json()["error"]
 
 
 def test_there_is_no_route_that_writes(client):

@@ -26,7 +26,8 @@ from selenium.webdriver.support.ui import WebDriverWait  # noqa: E402
 from adaptix.dashboard import serving  # noqa: E402
 from adaptix.runs.store import RunStore  # noqa: E402
 
-from conftest import RUN_BLOCKS, run_result, start_live_run, synthetic_rows, write_batch  # noqa: E402
+from conftest import (RUN_BLOCKS, run_result, start_live_run, synthetic_rows, write_batch,  # noqa: E402
+                      write_recorded_run)
 
 WAIT_S = 20.0
 
@@ -197,4 +198,20 @@ def test_a_panel_that_cannot_be_read_shows_its_error_and_the_rest_works(page):
     assert driver.find_elements(By.CSS_SELECTOR, "#units-table tr")  # the units panel still works
     shot("damaged-panel")
     driver.get_log("browser")  # the failed request's 500 is this test's point, not a page error
+
+
+def test_a_recorded_block_plays_back_in_3d(page, tmp_path):
+    driver, url, path, shot = page
+    exp_id = write_recorded_run(path, tmp_path / "recorded-run", recorded=2)
+    driver.get(url + f"#/exp/{exp_id}")
+    wait(driver, lambda d: d.execute_script("const p = document.getElementById('play-plot');"
+                                            "return p && p.data && p.data[0].type === 'scatter3d'"), "no 3-D view")
+    frames = set()
+    for _ in range(3):  # the frames advance on their own: wait for three different ones
+        wait(driver, lambda d: d.execute_script("return document.getElementById('play-plot').dataset.frame")
+             not in frames | {None}, "the playback stands still")
+        frames.add(driver.execute_script("return document.getElementById('play-plot').dataset.frame"))
+    names = driver.execute_script("return document.getElementById('play-plot').data.map(t => t.name)")
+    assert names == ["trunk", "thigh", "foot", "foot on the ground", "ground"]
+    shot("playback")
 

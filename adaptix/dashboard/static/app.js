@@ -145,6 +145,7 @@ function show(view) {
 
 function onRoute() {
   performance.mark("route");
+  stopPlayer();
   state.route = parseRoute();
   state.exp = null;
   state.series = null;
@@ -269,6 +270,7 @@ async function refreshExperiment() {
   if ((exp.kind === "montecarlo" || exp.kind === "compare") && !state.route.unit) {
     jobs.push(guard("panel-band", () => refreshBand(exp)));
   }
+  if (exp.kind === "run") ensurePlayer(exp);
   if (exp.kind !== "run") drawUnits(exp);
   drawStatistics(exp);
   drawConfig(exp);
@@ -315,9 +317,9 @@ function buildExperiment(root, exp) {
                        {wide: exp.kind === "compare"}));
   if (exp.kind !== "run") panels.append(panel("panel-units", "Work units"));
   panels.append(panel("panel-config", "Config and provenance", {wide: true}));
-  if (unit) {
-    panels.append(el("p", {class: "note panel wide", text: "A recorded block (adaptix run --record-blocks) plays "
-      + "back as the robot moving with `adaptix animate RUN_FOLDER` (a GIF); this page does not draw it in 3-D."}));
+  if (exp.kind === "run" && !(exp.recordings || []).length) {
+    panels.append(el("p", {class: "note panel wide", text: "This run recorded no block: `adaptix run --record-blocks "
+      + "1,300` records blocks, which this page then plays back in 3-D (`adaptix animate` makes a GIF of one)."}));
   }
   root.replaceChildren(title, links, panels);
 }
@@ -550,6 +552,104 @@ function drawConfig(exp) {
   const pre = $("pre", node);
   if (pre && pre.textContent === text) return; // keep the reader's scroll position
   $(".panel-body", node).replaceChildren(keyValueTable(provenance), el("pre", {id: "config-json", text}));
+}
+
+// ------------------------------------------------------ a recorded block in 3-D
+
+// The colours of adaptix animate (adaptix/sim/animation.py's KIND_STYLE); a foot on the ground is red.
+const KIND_STYLE = {trunk: ["#222222", 5], thigh: ["#1f77b4", 6], shank: ["#ff7f0e", 7], piston: ["#7f7f7f", 4],
+                    foot: ["#9ecf9e", 7]};
+const CONTACT_COLOUR = "#d62728";
+let player = null; // {rec, groups, div, timer, started, playing}
+
+function stopPlayer() {
+  if (player) clearInterval(player.timer);
+  player = null;
+}
+
+function ensurePlayer(exp) {
+  if (!exp.recordings || !exp.recordings.length || document.getElementById("panel-play")) return;
+  const node = panel("panel-play", "A recorded block played back (3-D; drag to turn, scroll to zoom)", {wide: true});
+  const select = el("select", {id: "play-block"});
+  for (const b of exp.recordings) select.append(el("option", {value: String(b), text: String(b)}));
+  select.value = String(exp.recordings[exp.recordings.length - 1]);
+  const button = el("button", {id: "play-button", text: "pause"});
+  $(".panel-body", node).append(el("p", {}, "block ", select, " ", button, " ", el("span", {id: "play-time", class: "note"})));
+  $("#exp-panels").insertBefore(node, document.getElementById("panel-stats"));
+  select.addEventListener("change", () => loadRecording(exp, Number(select.value)));
+  button.addEventListener("click", () => {
+    if (!player) return;
+    player.playing = !player.playing;
+    button.textContent = player.playing ? "pause" : "play";
+    if (player.playing) player.started = performance.now() - 1000 * player.rec.t_s[player.frame];
+  });
+  loadRecording(exp, Number(select.value));
+}
+
+// Segment groups of one frame: one trace per segment kind, feet on the ground apart.
+function frameGroups(rec, i, names) {
+  const out = Object.fromEntries(names.map(n => [n, {x: [], y: [], z: []}]));
+  let foot = -1;
+  rec.segment_kinds.forEach((kind, j) => {
+    if (kind === "foot") foot++;
+    const name = kind === "foot" && rec.contacts && rec.contacts[i][foot] ? "foot on the ground" : kind;
+    const [a, b] = rec.segments[i][j];
+    for (const [axis, k] of [["x", 0], ["y", 1], ["z", 2]]) out[name][axis].push(a[k], b[k], null);
+  });
+  return names.map(n => out[n]);
+}
+
+async function loadRecording(exp, block) {
+  const node = document.getElementById("panel-play");
+  try {
+    const rec = await getJSON(`/api/experiments/${exp.id}/recordings/${block}`);
+    stopPlayer();
+    const names = [...new Set(rec.segment_kinds)];
+    if (rec.contacts) names.push("foot on the ground");
+    const points = rec.segments.flat(2);
+    const range = k => {
+      const v = points.map(p => p[k]);
+      return [Math.min(...v) - 0.05, Math.max(...v) + 0.05];
+    };
+    const [xr, yr, zr] = [range(0), range(1), range(2)];
+    const span = Math.max(xr[1] - xr[0], yr[1] - yr[0], zr[1] - zr[0]);
+    const traces = frameGroups(rec, 0, names).map((g, n) => {
+      const [color, width] = names[n] === "foot on the ground" ? [CONTACT_COLOUR, 8] : (KIND_STYLE[names[n]] || ["#999999", 4]);
+      return {type: "scatter3d", mode: "lines", name: names[n], ...g, line: {color, width}, hoverinfo: "skip"};
+    });
+    if (rec.ground_x) {
+      traces.push({type: "scatter3d", mode: "lines", name: "ground", x: rec.ground_x, y: rec.ground_x.map(() => 0),
+                   z: rec.ground_z, line: {color: "#8c6d46", width: 3}, hoverinfo: "skip"});
+    }
+    const div = plotDiv(node, "play-plot");
+    div.style.height = "440px";
+    Plotly.react(div, traces, {
+      uirevision: `play-${exp.id}`, margin: {l: 0, r: 0, t: 10, b: 0}, legend: {orientation: "h"},
+      scene: {uirevision: `play-${exp.id}`, aspectmode: "manual",
+              aspectratio: {x: (xr[1] - xr[0]) / span * 2, y: (yr[1] - yr[0]) / span * 2, z: (zr[1] - zr[0]) / span * 2},
+              xaxis: {title: {text: "x (m)"}, range: xr}, yaxis: {title: {text: "y (m)"}, range: yr},
+              zaxis: {title: {text: "z (m)"}, range: zr}, camera: {eye: {x: 0.15, y: -1.2, z: 0.35}}},
+    }, PLOT_CONFIG);
+    player = {rec, names, div, frame: 0, playing: true, started: performance.now()};
+    const groupIndices = names.map((_, n) => n);
+    player.timer = setInterval(() => {
+      if (!player || !player.playing) return;
+      const t = (performance.now() - player.started) / 1000;
+      const times = player.rec.t_s, duration = times[times.length - 1] - times[0];
+      const into = times[0] + (duration > 0 ? t % duration : 0);
+      let frame = times.findIndex(x => x > into) - 1;
+      if (frame < 0) frame = times.length - 1;
+      if (frame === player.frame) return;
+      player.frame = frame;
+      const groups = frameGroups(player.rec, frame, player.names);
+      Plotly.restyle(player.div, {x: groups.map(g => g.x), y: groups.map(g => g.y), z: groups.map(g => g.z)}, groupIndices);
+      player.div.dataset.frame = String(frame);
+      $("#play-time").textContent = `t = ${(times[frame] - times[0]).toFixed(2)} s of ${duration.toFixed(2)} s`;
+    }, 40);
+    panelError(node, null);
+  } catch (error) {
+    panelError(node, error);
+  }
 }
 
 // ----------------------------------------------------------------- overlay
