@@ -21,6 +21,12 @@ class MotorConstants:
     torque_constant_nm_per_a: float
     gear_ratio: float
 
+    @classmethod
+    def of(cls, source: object) -> MotorConstants:
+        """The constants of anything that has them under these names (a robot description's motor
+        section, a real-time target's motor message): one place that copies the three fields."""
+        return cls(float(source.resistance_ohm), float(source.torque_constant_nm_per_a), float(source.gear_ratio))
+
 
 @dataclass(frozen=True)
 class RobotFigures:

@@ -582,5 +582,4 @@ class HardwarePlant(Plant):
 
 
 def _motor(description: Describe) -> MotorConstants:
-    m = description.motor
-    return MotorConstants(m.resistance_ohm, m.torque_constant_nm_per_a, m.gear_ratio)
+    return MotorConstants.of(description.motor)

@@ -158,11 +158,7 @@ def _describe(plant: Plant, spec: LoopbackSpec) -> Describe:
 
     motor = figure("motor")
     if isinstance(motor, MotorConstants):
-        motor = MotorConstantsMessage(
-            resistance_ohm=motor.resistance_ohm,
-            torque_constant_nm_per_a=motor.torque_constant_nm_per_a,
-            gear_ratio=motor.gear_ratio,
-        )
+        motor = MotorConstantsMessage.model_validate(motor, from_attributes=True)
     return Describe(
         robot=spec.robot,
         total_mass_kg=float(figure("total_mass_kg")),
@@ -173,16 +169,12 @@ def _describe(plant: Plant, spec: LoopbackSpec) -> Describe:
     )
 
 
-def _motor_constants(message: MotorConstantsMessage) -> MotorConstants:
-    return MotorConstants(message.resistance_ohm, message.torque_constant_nm_per_a, message.gear_ratio)
-
-
 def record_to_block_data(
     record: BlockRecord, block_id: int, description: Describe, applied_values_si: Mapping[str, float]
 ) -> BlockData:
     """The protocol form of a plant's record of a block walked with
     ``applied_values_si``; ``ValueError`` naming what does not fit."""
-    if record.motor is not None and record.motor != _motor_constants(description.motor):
+    if record.motor is not None and record.motor != MotorConstants.of(description.motor):
         raise ValueError(f"the plant's record has motor constants {record.motor}, not the described {description.motor}")
     if math.isfinite(record.total_mass_kg) and not math.isclose(record.total_mass_kg, description.total_mass_kg):
         raise ValueError(

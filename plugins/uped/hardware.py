@@ -40,8 +40,7 @@ def robot_parameters() -> list[ParameterSpec]:
 
 def uped_motor_constants() -> MotorConstants:
     """R, k_t and R_G of Eq. 5 for UPed's hip/shoulder motors (robots/uped)."""
-    motor = load_description().motor
-    return MotorConstants(motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
+    return MotorConstants.of(load_description().motor)
 
 
 def describe_uped_plant(plant: UPedPlant) -> RobotFigures:
