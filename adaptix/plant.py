@@ -75,6 +75,13 @@ class Settings(BaseModel):
                           f"release (docs/config.md, 'Unit suffixes')", FutureWarning, stacklevel=4)
         return out
 
+    def updated(self, changes: Mapping[str, Any]) -> Settings:
+        """These settings with ``changes`` applied (renamed keys accepted), validated as a whole: how
+        a plant's or gait's operating conditions change between blocks."""
+        data = self.model_dump()
+        data.update(self.current_keys(changes))
+        return self.model_validate(data)
+
     @model_validator(mode="before")
     @classmethod
     def _accept_renamed_keys(cls, data: Any) -> Any:
@@ -227,9 +234,7 @@ class Gait(ABC):
 
     def update_settings(self, **changes: object) -> None:
         """Change operating conditions between blocks (validated; renamed keys accepted)."""
-        data = self.settings.model_dump()
-        data.update(self.Settings.current_keys(changes))
-        self.settings = self.Settings.model_validate(data)
+        self.settings = self.settings.updated(changes)
 
 
 class Plant(ABC):
@@ -270,11 +275,7 @@ class Plant(ABC):
         """Walk ``n_strides`` strides with ``values_si`` (every plant and gait
         parameter, by name, SI units) and return the block record."""
 
-    def update_settings(self, **changes: object) -> None:
-        """Change operating conditions between blocks (validated; renamed keys accepted)."""
-        data = self.settings.model_dump()
-        data.update(self.Settings.current_keys(changes))
-        self.settings = self.Settings.model_validate(data)
+    update_settings = Gait.update_settings  # the same rule for plants and gaits: Settings.updated
 
     def safe_bounds(self) -> Mapping[str, tuple[float, float]]:
         """Hard limits ``{name: (lower, upper)}`` in working units that no adapted

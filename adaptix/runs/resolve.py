@@ -159,20 +159,17 @@ def _default_adapted(component: Plant | Gait | None) -> list[str]:
 def _check_schedule(config: RunConfig, plant: Plant, gait: Gait | None) -> None:
     """Every schedule step's settings, applied in block order as the run will,
     must validate against the plant's and gait's settings models."""
-    plant_data = plant.settings.model_dump()
-    gait_data = gait.settings.model_dump() if gait is not None else {}
+    current = {"plant": plant.settings, "gait": gait.settings if gait is not None else None}
     for i, step in sorted(enumerate(config.schedule), key=lambda item: item[1].block):
         if step.gait_settings and gait is None:
             raise ConfigError(f"schedule[{i}].gait_settings: plant {config.plant!r} walks without a gait; "
                               "there are no gait settings to change")
-        for kind, component, data, changes in (("plant", plant, plant_data, step.plant_settings),
-                                               ("gait", gait, gait_data, step.gait_settings)):
+        for kind, changes in (("plant", step.plant_settings), ("gait", step.gait_settings)):
             if not changes:
                 continue
             where = f"schedule[{i}].{kind}_settings"
             try:
-                data.update(component.Settings.current_keys(changes))  # as update_settings will apply them
-                component.Settings.model_validate(data)
+                current[kind] = current[kind].updated(changes)  # as update_settings will apply them
             except ValidationError as exc:
                 raise ConfigError(format_validation_error(exc, where)) from None
             except ValueError as exc:
