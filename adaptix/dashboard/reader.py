@@ -7,11 +7,12 @@ request opens its own short-lived connection (one :class:`RunStore` belongs
 to one thread, and the server answers requests on several).
 
 What is read goes through :class:`adaptix.runs.store.RunStore`'s own query
-methods (``list_experiments``, ``units``, ``results``, ``blocks``,
-``export_csv``), so the page and ``adaptix runs export`` can never disagree;
-only the runs table's per-experiment aggregates (best and final cost, blocks
-done), which would otherwise mean reading every block of the store for each
-refresh, are one SQL query of their own.
+methods (``list_experiments``, ``experiment``, ``units``, ``results``,
+``blocks``, ``export_csv``), so the page and ``adaptix runs export`` can never
+disagree. Three reads are SQL of their own, because going through those methods
+would mean reading every block or result of the store: the runs table's
+aggregates (blocks done, best and final told cost), a sweep's lowest mean cost,
+and the ids of the complete sweeps (to find a run's landscape).
 
 A single run (``adaptix run --store``) saves its blocks to the store when it
 ends; while it is running the store holds its experiment and the run's folder
@@ -47,7 +48,8 @@ class _ReadOnlyRunStore(RunStore):
     """A :class:`RunStore` over a connection this module opened read-only.
 
     ``RunStore.__init__`` creates and upgrades stores (it writes); this one
-    only wraps a ``mode=ro`` connection so the store's read methods run on it.
+    only wraps a ``mode=ro`` connection so the store's read methods, which
+    query ``self._conn``, run on it. SQLite refuses any write through it.
     """
 
     def __init__(self, path: Path, conn: sqlite3.Connection):  # noqa: D107 - see the class

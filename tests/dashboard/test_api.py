@@ -186,6 +186,20 @@ def test_serving_leaves_the_store_bytes_as_they_were(store_path, tmp_path):
     assert file_digest(copy) == before
 
 
+def test_the_dashboards_connections_cannot_write(store_path, tmp_path):
+    from adaptix.dashboard import StoreReader
+    from adaptix.dashboard.reader import _connect
+
+    copy = tmp_path / "copy.db"
+    shutil.copy(store_path, copy)
+    before = file_digest(copy)
+    with pytest.raises(sqlite3.OperationalError, match="readonly"):
+        _connect(copy).execute("UPDATE experiments SET status = 'failed'")
+    with StoreReader(copy).store() as store, pytest.raises(sqlite3.OperationalError):
+        store.set_status(1, "failed")
+    assert file_digest(copy) == before
+
+
 def test_a_live_run_grows_from_its_folder_until_the_store_has_it(tmp_path):
     path = tmp_path / "live.db"
     rows = synthetic_rows(6, seed=0)
