@@ -73,8 +73,10 @@ def add_run_options(p: argparse.ArgumentParser, *, adapter: bool = True) -> None
 
 
 def add_execution_options(p: argparse.ArgumentParser) -> None:
+    from ..runs.execution import EXECUTOR_KINDS
+
     g = p.add_argument_group("execution and storage")
-    g.add_argument("--executor", choices=["local", "dask", "serial"], default="local",
+    g.add_argument("--executor", choices=EXECUTOR_KINDS, default="local",
                    help="local (the default): a process pool over all cores; dask: a Dask cluster; "
                    "serial: this process")
     g.add_argument("--workers", type=WORKERS, help="local pool size (default: all cores)")

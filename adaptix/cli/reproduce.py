@@ -9,6 +9,7 @@ import sys
 
 
 def add_parser(sub) -> None:
+    from ..experiments.reproduce import SCALES
     from .common import add_execution_options
     from .numbers import COUNT, DURATION_S, SEED, Number
 
@@ -29,7 +30,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument("config", nargs="?", help="TOML base run config (plant, gait, adapter, settings)")
     p.add_argument("--quick", action="store_true", help="same as --scale quick")
-    p.add_argument("--scale", choices=["quick", "medium", "paper"], default="paper")
+    p.add_argument("--scale", choices=list(SCALES), default="paper")
     p.add_argument("--runs", type=COUNT, help="override the scale's runs per condition")
     p.add_argument("--blocks", type=COUNT, help="override the scale's blocks per online run")
     p.add_argument("--duration", type=DURATION_S, help="override the scale's simulated seconds per grid point")

@@ -537,11 +537,12 @@ def report(best: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
+    from adaptix.runs.execution import EXECUTOR_KINDS
     from adaptix.runs.store import DEFAULT_STORE_PATH, RunStore
 
     parser = argparse.ArgumentParser(prog="python -m adaptix_uped.identify", description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, default=DEFAULT_STORE_PATH, help="run store (SQLite file)")
-    parser.add_argument("--executor", choices=("local", "dask", "serial"), default="local")
+    parser.add_argument("--executor", choices=EXECUTOR_KINDS, default="local")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (local / local Dask)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address")
     parser.add_argument("--generations", type=int, default=6)
