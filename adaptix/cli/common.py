@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import datetime as _dt
 from pathlib import Path
 
 from rich.console import Console
@@ -114,24 +113,14 @@ RESULT_FILES = {
 def out_dir(args, kind: str) -> Path:
     """The command's output folder, checked before any work (see
     :func:`adaptix.runs.run.check_out_dir`); the default is a new folder, created
-    here, so two commands started in the same second get two."""
-    from ..runs.run import check_out_dir
+    here (:func:`adaptix.runs.run.new_out_dir`), so two commands started in the same second get two."""
+    from ..runs.run import check_out_dir, new_out_dir
 
     if args.out is not None:
         check_out_dir(args.out, overwrite=getattr(args, "overwrite", False) or getattr(args, "resume", False),
                       run_files=RESULT_FILES.get(kind, ()), what=f"{kind} result")
         return args.out
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    root = Path("adaptix-runs")
-    root.mkdir(parents=True, exist_ok=True)
-    k = 1
-    while True:
-        path = root / (f"{kind}-{stamp}" if k == 1 else f"{kind}-{stamp}-{k}")
-        try:
-            path.mkdir()
-            return path
-        except FileExistsError:
-            k += 1
+    return new_out_dir(kind + "-{stamp}")
 
 
 @contextlib.contextmanager

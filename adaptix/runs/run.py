@@ -63,20 +63,29 @@ class RunResult:
     warnings: list[str] = field(default_factory=list)  # e.g. the store could not record the run
 
 
-def default_out_dir(config: RunConfig, root: Path = Path("adaptix-runs")) -> Path:
-    """A new, empty folder ``root/STAMP-plant-adapter-seedN[-k]``, created here:
-    two runs started in the same second get two folders (mkdir is the claim)."""
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = root / f"{stamp}-{config.plant}-{config.adapter}-seed{config.seed}"
+#: Where runs and experiments write when no --out is given.
+OUT_ROOT = Path("adaptix-runs")
+
+
+def new_out_dir(name: str, root: Path = OUT_ROOT) -> Path:
+    """A new, empty folder ``root/NAME`` (``root/NAME-k``, k = 2, 3, ..., when that exists), created
+    here: two runs or commands started in the same second get two folders (mkdir is the claim).
+    ``{stamp}`` in ``name`` is the local time, ``YYYYmmdd-HHMMSS``."""
+    name = name.replace("{stamp}", _dt.datetime.now().strftime("%Y%m%d-%H%M%S"))
     root.mkdir(parents=True, exist_ok=True)
     k = 1
     while True:
-        out = base if k == 1 else base.with_name(f"{base.name}-{k}")
+        out = root / (name if k == 1 else f"{name}-{k}")
         try:
             out.mkdir()
             return out
         except FileExistsError:
             k += 1
+
+
+def default_out_dir(config: RunConfig, root: Path = OUT_ROOT) -> Path:
+    """A new, empty folder for one run: ``root/STAMP-plant-adapter-seedN[-k]`` (:func:`new_out_dir`)."""
+    return new_out_dir("{stamp}" + f"-{config.plant}-{config.adapter}-seed{config.seed}", root)
 
 
 def check_out_dir(out: Path, *, resume: bool = False, overwrite: bool = False, run_files=RUN_FILES,

@@ -364,6 +364,25 @@ def test_two_runs_in_the_same_second_get_two_folders(tmp_path):
     assert first != second and first.is_dir() and second.is_dir()
 
 
+def test_two_commands_in_the_same_second_get_two_folders(tmp_path, monkeypatch):
+    import argparse
+    import datetime
+    import types
+
+    from adaptix.cli.common import out_dir
+
+    one_second = types.SimpleNamespace(now=lambda: datetime.datetime(2026, 12, 21, 8, 0, 0))
+    monkeypatch.setattr("adaptix.runs.run._dt", types.SimpleNamespace(datetime=one_second))
+    monkeypatch.chdir(tmp_path)
+    args = argparse.Namespace(out=None)
+    first, second = out_dir(args, "sweep"), out_dir(args, "sweep")
+    assert (first.as_posix(), second.as_posix()) == ("adaptix-runs/sweep-20261221-080000",
+                                                     "adaptix-runs/sweep-20261221-080000-2")
+    assert first.is_dir() and second.is_dir()
+    run = default_out_dir(RunConfig(plant="landscape"), tmp_path)
+    assert run.name == "20261221-080000-landscape-sgd-tanh-seed1"
+
+
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o002, 0o664), (0o077, 0o600)])
 def test_files_honour_the_umask(tmp_path, umask, mode):
     old = os.umask(umask)
