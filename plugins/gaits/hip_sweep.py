@@ -79,11 +79,12 @@ class HipSweepGait(FootfallGait):
 
     @property
     def hip_angular_velocity_rad_s(self) -> float:
-        return math.radians(self.settings.hip_angular_velocity_deg_s)
+        """omega (rad/s)."""
+        return self.settings.to_si()["hip_angular_velocity_rad_s"]
 
     def _stance_offsets_rad(self) -> np.ndarray:
-        f = math.radians(self.settings.front_stance_offset_deg)
-        h = math.radians(self.settings.hind_stance_offset_deg)
+        si = self.settings.to_si()
+        f, h = si["front_stance_offset_rad"], si["hind_stance_offset_rad"]
         return np.array([f if leg.startswith("front") else h if leg.startswith("hind") else 0.0
                          for leg in self.layout.legs])
 
