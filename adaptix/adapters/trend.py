@@ -61,35 +61,38 @@ class TrendSPSA(TrackingSPSA):
         super().__init__(space, options_model(TrendOptions, options), seed)
         n = len(space)
         self._slope = [0.0] * n  # exponential average of u_i
-        self._slope2 = [0.0] * n  # exponential average of u_i^2
+        self._slope2 = 0.0  # exponential average of u_i^2 = z^2 (the same for every i)
         self._hold = 0  # iterations left of the hold
         self.trends = 0  # holds started (a hold renewed before it ran out counts once)
 
     def _probe_floor(self) -> float:
         floor = super()._probe_floor()
-        return max(floor, self.options.trend_perturbation) if self._hold else floor
+        return floor if not self._hold or floor > self.options.trend_perturbation else self.options.trend_perturbation
 
     def _observe(self, values: Mapping[str, float], cost: float) -> None:
         if self._y_plus is None:  # the first block of an iteration: nothing to test yet
             super()._observe(values, cost)
             return
-        events = (self.rejects, self.returns, self.jumps)
+        events = self.rejects + self.returns + self.jumps  # counters: they only grow
         super()._observe(values, cost)
-        o = self.options
-        self._hold = max(0, self._hold - 1)
-        if (self.rejects, self.returns, self.jumps) != events or not self._scale2:
+        if self._hold:
+            self._hold -= 1
+        if self.rejects + self.returns + self.jumps != events or not self._scale2:
             return  # no step was taken from this difference (undone, sent back, or no scale yet)
-        z = max(-o.z_max, min(o.z_max, (self._y_plus_told - cost) / math.sqrt(self._scale2)))
-        r = o.trend_rate
-        noise_share = r / (2 - r)  # variance of an exponential average of white noise, per unit variance
-        statistic = 0.0
+        o = self.options
+        z_max, r = o.z_max, o.trend_rate
+        z = (self._y_plus_told - cost) / math.sqrt(self._scale2)
+        z = z_max if z > z_max else (-z_max if z < -z_max else z)
+        # u_i^2 = z^2 for every i (Delta_i = +-1): one average of it serves every parameter
+        self._slope2 += r * (z * z - self._slope2)
+        slope = self._slope
+        total = 0.0
         for i, di in enumerate(self._delta):
-            u = z * di
-            self._slope[i] += r * (u - self._slope[i])
-            self._slope2[i] += r * (u * u - self._slope2[i])
-            if self._slope2[i] > 0:
-                statistic += self._slope[i] ** 2 / (noise_share * self._slope2[i])
-        n = len(self._slope)
+            m = slope[i] = slope[i] + r * (z * di - slope[i])
+            total += m * m
+        # with no slope each average has variance r / (2 - r) E[u_i^2]: T is about chi-square, N dof
+        statistic = total * (2 - r) / (r * self._slope2) if self._slope2 > 0 else 0.0
+        n = len(slope)
         if self._iterations > o.warmup and statistic > n + o.trend_threshold * math.sqrt(2 * n):
             if not self._hold:
                 self.trends += 1
@@ -98,13 +101,13 @@ class TrendSPSA(TrackingSPSA):
             self._rho = [o.trend_radius] * n
 
     def _state(self) -> dict[str, Any]:
-        return {**super()._state(), "slope": list(self._slope), "slope2": list(self._slope2), "hold": self._hold,
+        return {**super()._state(), "slope": list(self._slope), "slope2": self._slope2, "hold": self._hold,
                 "trends": self.trends}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
         super()._load_state(state)
         self._slope = [float(v) for v in state["slope"]]
-        self._slope2 = [float(v) for v in state["slope2"]]
+        self._slope2 = float(state["slope2"])
         self._hold = int(state["hold"])
         self.trends = int(state["trends"])
 

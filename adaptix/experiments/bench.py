@@ -10,19 +10,20 @@ from ..parameters import ParameterSpace
 
 #: Adapters timed after sgd-tanh: ours at full length, the peers over one 300-block run
 #: (their libraries' ask/tell costs grow with the history, and run in milliseconds).
-OWN_ADAPTERS = ("tracking-spsa",)
+OWN_ADAPTERS = ("tracking-spsa", "trend-spsa")
 PEER_ADAPTERS = ("spsa", "esc", "cma", "bo", "nevergrad:OnePlusOne")
 
 
-def _time_pairs(make, costs, pairs: int, repeats: int) -> float:
+def _time_pairs(make, costs, pairs: int, repeats: int, clock=time.perf_counter) -> float:
+    """Best of ``repeats``: microseconds of ``clock`` (wall by default) per ask/tell pair."""
     best = float("inf")
     for _ in range(repeats):
         adapter = make()
-        start = time.perf_counter()
+        start = clock()
         for k in range(pairs):
             adapter.ask()
             adapter.tell(costs[k % len(costs)])
-        best = min(best, (time.perf_counter() - start) / pairs * 1e6)
+        best = min(best, (clock() - start) / pairs * 1e6)
     return best
 
 
