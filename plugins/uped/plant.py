@@ -126,8 +126,7 @@ class UPedPlant(SimulatedPlant):
 
     # -- a block (adaptix.sim.simulated.SimulatedPlant.run_block walks it) ---------------------
     def motor_constants(self) -> MotorConstants:
-        motor = self.description.motor
-        return MotorConstants(motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
+        return MotorConstants.of(self.description.motor)
 
     def forward_position_m(self) -> float:
         return float(self.skeleton.getPosition(0))

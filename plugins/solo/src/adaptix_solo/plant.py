@@ -202,8 +202,7 @@ class Solo12Plant(SimulatedPlant):
 
     # -- a block (adaptix.sim.simulated.SimulatedPlant.run_block walks it) ---------------------
     def motor_constants(self) -> MotorConstants:
-        return MotorConstants(self.actuator.resistance_ohm, self.actuator.torque_constant_nm_per_a,
-                              self.actuator.gear_ratio)
+        return MotorConstants.of(self.actuator)
 
     def forward_position_m(self) -> float:
         return float(self.skeleton.getPositions()[3])
