@@ -25,6 +25,10 @@ MOVED: dict[str, tuple[str, ...]] = {
     "adaptix.runplots": ("adaptix.runs.runplots",),
     "adaptix.store": ("adaptix.runs.store",),
     "adaptix.bench": ("adaptix.experiments.bench",),
+    "adaptix.animation": ("adaptix.sim.animation",),
+    "adaptix.dart_world": ("adaptix.sim.dart_world",),
+    "adaptix.ground": ("adaptix.sim.ground",),
+    "adaptix.simulated": ("adaptix.sim.simulated",),
 }
 
 
@@ -80,6 +84,7 @@ class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
 
 def install() -> None:
-    """Put the finder on ``sys.meta_path`` (once)."""
+    """Put the finder first on ``sys.meta_path`` (once): an old name is its new module even where a
+    file of that name is left behind. Any other name costs one dict lookup."""
     if not any(isinstance(finder, MovedModuleFinder) for finder in sys.meta_path):
-        sys.meta_path.append(MovedModuleFinder())
+        sys.meta_path.insert(0, MovedModuleFinder())

@@ -72,7 +72,7 @@ def _check_block(summary: dict, run_dir: Path, block: int) -> None:
 def main(args) -> int:
     import json
 
-    from ..animation import TrajectoryError, animate, frame_png, load_trajectory, save_trajectory, trajectory_path
+    from ..sim.animation import TrajectoryError, animate, frame_png, load_trajectory, save_trajectory, trajectory_path
     from ..runs.config import ConfigError
     from .common import err
 

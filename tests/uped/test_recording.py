@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from adaptix.animation import check_trajectory
+from adaptix.sim.animation import check_trajectory
 from adaptix.metrics import ElectricalCoT
 from adaptix_gaits.trot import TrotGait
 from adaptix_uped.plant import UPedPlant
