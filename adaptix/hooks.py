@@ -117,7 +117,10 @@ def adaptix_adapters() -> Mapping[str, AdapterFactory]:
 
 @hookspec
 def adaptix_benchmarks() -> Mapping[str, Benchmark]:
-    """Speed benchmarks this plugin provides, by name (``adaptix bench`` lists and runs them)."""
+    """Speed benchmarks this plugin provides, by name (``adaptix bench`` lists and runs them).
+
+    A benchmark is a callable that prints its figures; ``adaptix bench --quick`` calls it with
+    ``quick=True`` where it takes that keyword: a look in seconds, not a figure for the record."""
 
 
 @hookspec

@@ -10,6 +10,8 @@ def add_parser(sub) -> None:
                        "simulation's real-time factor on one core.")
     # no argparse `choices` here: they come from the registry, built only when the command runs
     p.add_argument("which", nargs="*", metavar="NAME", help="benchmarks to run (default: all)")
+    p.add_argument("--quick", action="store_true",
+                   help="a look in seconds: each benchmark that has a quick mode times less (figures not for the record)")
     p.set_defaults(func=main)
 
 
@@ -24,5 +26,18 @@ def main(args) -> int:
         print(f"adaptix bench: unknown benchmark(s) {unknown}; choose from {', '.join(available)}")
         return 2
     for name in which:
-        registry.factory("benchmarks", name)()
+        benchmark = registry.factory("benchmarks", name)
+        if args.quick and _takes_quick(benchmark):
+            benchmark(quick=True)
+        else:
+            benchmark()
     return 0
+
+
+def _takes_quick(benchmark) -> bool:
+    import inspect
+
+    try:
+        return "quick" in inspect.signature(benchmark).parameters
+    except (TypeError, ValueError):
+        return False

@@ -27,7 +27,7 @@ def _time_pairs(make, costs, pairs: int, repeats: int, clock=time.perf_counter) 
     return best
 
 
-def bench_ask_tell(pairs: int = 200_000, repeats: int = 5, peers: bool = True) -> float:
+def bench_ask_tell(pairs: int = 200_000, repeats: int = 5, peers: bool = True, quick: bool = False) -> float:
     """Print the best-of-``repeats`` cost of one ask/tell pair (us) of ``sgd-tanh``
     and ``tracking-spsa`` over the paper's two parameters, then of every peer whose
     library is installed (one run of ``pairs / 100`` pairs each, at most 300: a
@@ -35,6 +35,8 @@ def bench_ask_tell(pairs: int = 200_000, repeats: int = 5, peers: bool = True) -
     from ..adapters.common import MissingLibraryError
     from ..adapters.make import make_adapter
 
+    if quick:  # adaptix bench --quick: a look, not a figure for the record
+        pairs, repeats = 2_000, 1
     space = ParameterSpace(LandscapePlant().parameters())
     # Precomputed costs so the figure is the adapter's alone.
     costs = [0.3 + 0.001 * ((k * 7919) % 97) for k in range(1000)]

@@ -67,6 +67,11 @@ def measure(dt_s: float | None = None, simulated_s: float = 20.0, seed: int = 0,
     }
 
 
+def benchmark(quick: bool = False) -> None:
+    """``adaptix bench uped``: 20 simulated seconds timed (2 with ``quick``)."""
+    main(["--seconds", "2"] if quick else [])
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dt", type=float, default=None, help="physics step (s); default: the plant's default")

@@ -30,7 +30,7 @@ def adaptix_plants():
 @hookimpl
 def adaptix_benchmarks():
     # the real-time factor of the simulation on one core, at the default dt
-    return {"uped": bench.main}
+    return {"uped": bench.benchmark}
 
 
 @hookimpl

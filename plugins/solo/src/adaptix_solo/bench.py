@@ -74,9 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=1.0 / 3000.0, help="physics step (s), default 1/3 ms (the plant's)")
     parser.add_argument("--omega", type=float, default=105.0, help="hip angular velocity (deg/s)")
     parser.add_argument("--blocks", type=int, default=4, help="dt check: blocks compared")
+    parser.add_argument("--seconds", type=float, default=20.0, help="speed: simulated seconds timed")
     args = parser.parse_args(argv)
     if "speed" in args.which:
-        r = measure_speed(args.dt, omega_deg_s=args.omega)
+        r = measure_speed(args.dt, args.seconds, omega_deg_s=args.omega)
         print(f"solo12 trot, dt = {args.dt * 1e3:.4g} ms: {r['simulated_s']:.1f} s simulated in {r['wall_s']:.2f} s: "
               f"real-time factor {r['real_time_factor']:.1f} (per CPU second of this process: "
               f"{r['cpu_real_time_factor']:.1f}); per step {r['per_step_us']:.1f} us, bare world.step() "

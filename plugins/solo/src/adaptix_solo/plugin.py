@@ -15,11 +15,12 @@ def solo12(settings=None):
     return Solo12Plant(settings)
 
 
-def speed_benchmark() -> int:
-    """The real-time factor of a 20 s trot at the default dt (``python -m adaptix_solo.bench speed``)."""
+def speed_benchmark(quick: bool = False) -> int:
+    """The real-time factor of a 20 s trot at the default dt (``python -m adaptix_solo.bench speed``);
+    2 s with ``quick``."""
     from .bench import main
 
-    return main(["speed"])
+    return main(["speed", "--seconds", "2" if quick else "20"])
 
 
 @hookimpl
