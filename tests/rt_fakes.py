@@ -142,6 +142,7 @@ def loopback_settings(**plant_settings) -> dict:
         "heartbeat_timeout_s": 0.3,
         "block_timeout_s": 10.0,
         "command_timeout_s": 1.0,
+        "safe_state_timeout_s": 1.0,  # a target that cannot answer costs the whole wait
         "loopback": {"plant": "rt_fakes:FakePlant", "plant_settings": plant_settings},
     }
 
