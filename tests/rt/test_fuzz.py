@@ -17,6 +17,7 @@ import socket
 import struct
 import threading
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -156,6 +157,13 @@ def test_any_body_decodes_to_a_message_of_its_side_or_is_malformed(side, data):
         assert str(exc) and "\n" not in str(exc)
         return
     assert message.type in (TARGET_TYPES if from_target else HOST_TYPES)
+
+
+def test_json_nested_past_the_parsers_recursion_is_malformed_not_a_recursion_error():
+    deep = b'{"v":2,"type":"ack","seq":' + b"[" * 100_000 + b"]" * 100_000 + b"}"
+    for from_target in (True, False):
+        with pytest.raises(MalformedMessageError, match="nests its JSON too deeply"):
+            decode_body(deep, from_target=from_target)
 
 
 @FUZZ
