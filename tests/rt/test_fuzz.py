@@ -12,7 +12,6 @@ plant; and the target always ends in its safe state. Bounded in examples, and
 from __future__ import annotations
 
 import json
-import math
 import socket
 import struct
 import threading
@@ -32,7 +31,6 @@ from adaptix.rt.protocol import (
     FrameChannel,
     Hello,
     LinkClosedError,
-    LinkError,
     MalformedMessageError,
     decode_body,
     encode_frame,
