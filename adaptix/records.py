@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -112,3 +114,60 @@ class BlockRecord:
     def duration_s(self) -> float:
         """Block duration: the sum of the sampling periods."""
         return float(np.sum(self.sample_period_s)) if self.sample_period_s.size else float("nan")
+
+    def eq5_parts_w(self) -> Eq5Parts:
+        """Eq. 5 split into its parts, each motor's block average (W), weighted by Delta t(n) like Eq. 5.
+
+        The parts add up to :func:`adaptix.metrics.motor_average_power_w` (to rounding): Joule heat
+        R I^2, and the electromechanical power omega R_G k_t I split by its sign, the motor driving
+        (> 0) or braking (< 0, counted as its magnitude: Eq. 5 regenerates nothing).
+        """
+        if self.motor is None:
+            raise ValueError("the block record carries no motor constants")
+        current = np.asarray(self.motor_current_a, dtype=float)
+        dt = np.asarray(self.sample_period_s, dtype=float)
+        mechanical = (np.asarray(self.joint_velocity_rad_s, dtype=float) * self.motor.gear_ratio
+                      * self.motor.torque_constant_nm_per_a * current)
+        total = dt.sum()
+        return Eq5Parts(joule_w=dt @ (self.motor.resistance_ohm * current**2) / total,
+                        positive_mechanical_w=dt @ np.maximum(mechanical, 0.0) / total,
+                        negative_mechanical_w=dt @ np.maximum(-mechanical, 0.0) / total)
+
+    def eq5_extras(self) -> dict[str, float]:
+        """The parts of :meth:`eq5_parts_w` as block figures: ``eq5_<part>_w`` summed over the motors
+        and ``eq5_<part>_w_<i>`` for motor i (the columns' order: UPed's hips front left, front right,
+        hind left, hind right). Empty for a record without motor signals (a plant that reports its cost)."""
+        if self.motor is None or not self.motor_current_a.size or not self.valid:
+            return {}
+        out: dict[str, float] = {}
+        for part, per_motor in zip(EQ5_PARTS, self.eq5_parts_w()):
+            out[f"eq5_{part}_w"] = float(per_motor.sum())
+            out.update({f"eq5_{part}_w_{i}": float(p) for i, p in enumerate(per_motor)})
+        return out
+
+
+#: the parts of Eq. 5 in :class:`Eq5Parts`' order, as named in the block figures (``eq5_<part>_w``)
+EQ5_PARTS = ("joule", "positive_mechanical", "negative_mechanical")
+
+
+def eq5_part_means_w(block_extras: Iterable[Mapping[str, float]]) -> dict[str, float]:
+    """Each part of Eq. 5 summed over the motors, averaged over the blocks (W), from the blocks'
+    figures (:meth:`BlockRecord.eq5_extras`, a block row's ``extras``), by part name (EQ5_PARTS);
+    empty when no block carries them."""
+    sums = [[e[f"eq5_{part}_w"] for part in EQ5_PARTS] for e in block_extras if f"eq5_{EQ5_PARTS[0]}_w" in e]
+    return dict(zip(EQ5_PARTS, np.mean(sums, axis=0).tolist())) if sums else {}
+
+
+class Eq5Parts(NamedTuple):
+    """Eq. 5's parts per motor (W, arrays of one value a motor), block averages.
+
+    Attributes:
+        joule_w: R I^2, the coil's heat.
+        positive_mechanical_w: omega R_G k_t I where it is positive (the motor driving the joint).
+        negative_mechanical_w: |omega R_G k_t I| where it is negative (the joint back-driving the motor:
+            braking, which Eq. 5 charges like driving).
+    """
+
+    joule_w: np.ndarray
+    positive_mechanical_w: np.ndarray
+    negative_mechanical_w: np.ndarray

@@ -58,6 +58,7 @@ def add_output_options(p) -> None:
 
 def main(args) -> int:
     from ..parameters import format_quantity
+    from ..records import eq5_part_means_w
     from ..plant import PlantFault
     from ..runs.config import ConfigError, load_config, validate_config
     from ..runs.loop import ReplayMismatch, RunAborted
@@ -131,6 +132,13 @@ def main(args) -> int:
     if s["initial_cost"] is not None:
         out.print(f"cost:   initial {s['initial_cost']:.4f} -> mean of last {s['steady_state_blocks']} blocks "
                   f"{s['steady_state_mean_cost']:.4f}", highlight=False)
+        steady = [r.extras for r in result.rows if r.valid][-s["steady_state_blocks"]:]
+        parts = eq5_part_means_w(steady)
+        if parts:  # the motors' power by Eq. 5's parts (a plant with motor signals)
+            out.print(f"Eq. 5:  Joule {format_quantity(parts['joule'], 'W')}, driving "
+                      f"{format_quantity(parts['positive_mechanical'], 'W')}, braking "
+                      f"{format_quantity(parts['negative_mechanical'], 'W')} (all motors, same blocks)",
+                      highlight=False)
     out.print(f"results: {result.out_dir}", highlight=False)
     return 0
 

@@ -195,7 +195,8 @@ def run_online(
                 row = BlockRow(block, attempt, dict(values), walked.cost, walked.valid, walked.invalid_reason,
                                noiseless_cost=walked.noiseless_cost, duration_s=record.duration_s,
                                distance_m=record.forward_distance_m,
-                               mean_velocity_m_s=record.mean_forward_velocity_m_s, extras=dict(record.extras))
+                               mean_velocity_m_s=record.mean_forward_velocity_m_s,
+                               extras={**record.extras, **record.eq5_extras()})
                 if walked.fault is not None:  # the run must stop; the faulted block is recorded first
                     emit(row, False)
                     raise walked.fault

@@ -420,13 +420,16 @@ def _record(store: RunStore, exp_id: int, status: str, rows: list[BlockRow], sum
 def plot_run(rows: list[BlockRow], setup: Setup, out_dir: Path) -> list[Path]:
     """``cost.png`` (told cost per block) and ``parameters.png`` (every adapted
     parameter per block, working units), in the style of the paper's Figures 5-6."""
+    from ..records import EQ5_PARTS
     from .runplots import run_traces
 
     told = [r for r in rows if math.isfinite(r.told_cost)]
     blocks = [r.block for r in told]
     return run_traces(blocks, [r.told_cost for r in told],
                       {spec.name: ([r.values[spec.name] for r in told], spec.unit) for spec in setup.space},
-                      out_dir, title=f"{setup.config.plant}/{setup.config.adapter}, seed {setup.config.seed}")
+                      out_dir, title=f"{setup.config.plant}/{setup.config.adapter}, seed {setup.config.seed}",
+                      power_parts={part: [r.extras.get(f"eq5_{part}_w", math.nan) for r in told] for part in EQ5_PARTS}
+                      if told and "eq5_joule_w" in told[-1].extras else None)
 
 
 def _json_safe(obj):

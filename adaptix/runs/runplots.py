@@ -14,9 +14,10 @@ from ..parameters import unit_label  # noqa: E402
 
 def run_traces(blocks: Sequence[int], costs: Sequence[float],
                parameters: Mapping[str, tuple[Sequence[float], str]], out_dir: Path, *,
-               title: str = "") -> list[Path]:
+               title: str = "", power_parts: Mapping[str, Sequence[float]] | None = None) -> list[Path]:
     """Write ``cost.png`` (the told cost per block) and ``parameters.png``
-    (one panel per adapted parameter, ``{name: (values per block, unit)}``)."""
+    (one panel per adapted parameter, ``{name: (values per block, unit)}``); with ``power_parts``
+    (``{part: W per block}``, Eq. 5's parts summed over the motors) also ``power.png``."""
     out_dir = Path(out_dir)
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
     ax.plot(blocks, costs, lw=0.8, color="C0")
@@ -41,4 +42,18 @@ def run_traces(blocks: Sequence[int], costs: Sequence[float],
     params_png = out_dir / "parameters.png"
     fig.savefig(params_png)
     plt.close(fig)
-    return [cost_png, params_png]
+    if not power_parts:
+        return [cost_png, params_png]
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
+    for part, watts in power_parts.items():
+        ax.plot(blocks, watts, lw=0.8, label=part.replace("_", " "))
+    ax.set_xlabel("block")
+    ax.set_ylabel("Eq. 5 part, all motors (W)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    power_png = out_dir / "power.png"
+    fig.savefig(power_png)
+    plt.close(fig)
+    return [cost_png, params_png, power_png]

@@ -68,6 +68,18 @@ def without_timing(compare_csv: str) -> str:
     return out.getvalue()
 
 
+def without_eq5_parts(blocks_csv: str) -> str:
+    """blocks.csv without the Eq. 5 parts' columns (``eq5_*``, added after the fingerprints were
+    recorded, issue 17): the fingerprints pin the columns that were there, bit for bit, so a new
+    block figure does not need the old numbers re-recorded; the parts themselves are checked
+    against Eq. 5 in tests/core/test_eq5_parts.py."""
+    rows = list(csv.reader(io.StringIO(blocks_csv)))
+    keep = [k for k, name in enumerate(rows[0]) if not name.startswith("eq5_")]
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerows([[row[k] for k in keep] for row in rows])
+    return out.getvalue()
+
+
 def first_rows(csv_text: str, n: int) -> str:
     """The header and the first n rows of a CSV text (one row a line)."""
     return "".join(csv_text.splitlines(keepends=True)[:n + 1])
@@ -101,7 +113,7 @@ def main_run(work):
     blocks = 300 if FULL else MAIN_RUN_BLOCKS
     run_cli("run", "--out", str(work / "main"), "--store", str(work / "s.db"), "--blocks", str(blocks), "-q",
             "--no-plots")
-    return (work / "main" / "blocks.csv").read_text()
+    return without_eq5_parts((work / "main" / "blocks.csv").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +156,7 @@ def test_solo12_run_blocks(work):
     pytest.importorskip("adaptix_solo")
     run_cli("run", "--plant", "solo12", "--blocks", "3", "--out", str(work / "solo"), "--store", str(work / "s.db"),
             "-q", "--no-plots")
-    text = (work / "solo" / "blocks.csv").read_text()
+    text = without_eq5_parts((work / "solo" / "blocks.csv").read_text())
     assert len(text.splitlines()) == 4
     check("solo12-run", text)
 
