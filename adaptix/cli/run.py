@@ -63,7 +63,7 @@ def main(args) -> int:
     from ..runs.config import ConfigError, load_config, validate_config
     from ..runs.loop import ReplayMismatch, RunAborted
     from ..runs.resolve import resolve
-    from ..runs.run import RunInterrupted, run_to_dir
+    from ..runs.run import NothingToResume, RunInterrupted, run_to_dir
     from ..runs.runio import OutputError
     from ..runs.signals import terminate_like_ctrl_c, exit_code_of_signal
     from .common import EXIT_FAILED, EXIT_OUTPUT, EXIT_USAGE, store_path
@@ -102,6 +102,9 @@ def main(args) -> int:
                                 overwrite=args.overwrite, store_path=store_path(args),
                                 allow_version_change=args.allow_version_change, plots=not args.no_plots,
                                 record_blocks=args.record_blocks)
+    except NothingToResume as exc:
+        err.print(f"adaptix run: {exc}", markup=False, highlight=False, soft_wrap=True)
+        return 0
     except ConfigError as exc:  # the output folder or store was refused before block 1
         err.print(f"adaptix run: {exc}", style="red", markup=False, highlight=False, soft_wrap=True)
         return EXIT_USAGE

@@ -45,6 +45,12 @@ class OutputRefused(ConfigError):
     """The output folder (or store) cannot take this run; nothing was run."""
 
 
+class NothingToResume(OutputRefused):
+    """``--resume`` of a run that is complete, with the run's own config: nothing to do, and not
+    an error (a script that resumes every folder of a batch after a crash passes over the finished
+    ones)."""
+
+
 class RunInterrupted(KeyboardInterrupt):
     """Ctrl-C, SIGTERM or SIGHUP during a run; ``result`` holds what was written."""
 
@@ -193,14 +199,14 @@ def _previous(out_dir: Path, setup: Setup, allow_version_change: bool) -> tuple[
         summary = json.loads((out_dir / "summary.json").read_text())
     except (OSError, ValueError) as exc:
         raise OutputRefused(f"--resume {out_dir}: cannot read its summary.json ({exc})") from None
-    if summary.get("status") == "complete":
-        raise OutputRefused(f"--resume {out_dir}: the run is complete; nothing to resume")
     differences = config_differences(json.loads(to_json(summary.get("config", {}))),
                                      json.loads(to_json(_json_safe(resolved_config(setup)))))
     if differences:
         raise OutputRefused(f"--resume {out_dir}: the config differs from the run's:\n  "
                             + "\n  ".join(differences[:20])
                             + "\nresume with the run's own config (its summary.json) or start a new run")
+    if summary.get("status") == "complete":  # checked after the config: another config is still refused
+        raise NothingToResume(f"--resume {out_dir}: the run is complete; nothing to resume")
     versions = version_differences(summary.get("versions", {}), run_versions(setup.distributions))
     if versions and not allow_version_change:
         raise OutputRefused(f"--resume {out_dir}: the run was made by other versions:\n  " + "\n  ".join(versions)

@@ -231,8 +231,13 @@ def test_resume_in_process_matches_an_uninterrupted_run_and_refuses_another_conf
     assert main(["run", "--resume", str(out), "-q"]) == 0  # no config given: the run's own
     assert (out / "blocks.csv").read_text() == reference_blocks(tmp_path, 40, 5)
     assert (out / "cost.png").stat().st_size > 0 and (out / "parameters.png").stat().st_size > 0
-    assert main(["run", "--resume", str(out), "-q"]) == 2
-    assert "the run is complete" in capsys.readouterr().err
+    capsys.readouterr()
+    before = (out / "blocks.csv").read_bytes()
+    assert main(["run", "--resume", str(out), "-q"]) == 0  # complete: nothing to do, and not an error
+    assert "the run is complete; nothing to resume" in capsys.readouterr().err
+    assert (out / "blocks.csv").read_bytes() == before
+    assert main(["run", "--resume", str(out), "--plant", "landscape", "--blocks", "40", "--seed", "6", "-q"]) == 2
+    assert "seed: stored 5, given 6" in capsys.readouterr().err
 
 
 def test_a_run_interrupted_before_its_first_block_resumes(tmp_path):
