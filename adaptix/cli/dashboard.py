@@ -34,7 +34,7 @@ def main(args) -> int:
         from ..dashboard import DashboardError, create_app, is_loopback
         from ..dashboard.server import bind, serve, url_of
     except ImportError as exc:
-        fail("dashboard", f"needs the dashboard extra ({exc.name} is not installed): "
+        fail("dashboard", f"needs the dashboard extra ({(exc.name or 'a package').split('.')[0]} is not installed): "
              'pip install "adaptix[dashboard]"')
         return EXIT_USAGE
     path = store_path(args)

@@ -313,6 +313,14 @@ def test_only_loopback_addresses_count_as_this_machine():
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.4") and not is_loopback("example.org")
 
 
+def test_without_the_extra_the_command_says_what_to_install(store_path, capsys, monkeypatch):
+    for name in [m for m in sys.modules if m == "starlette" or m.startswith("starlette.")] or ["starlette"]:
+        monkeypatch.setitem(sys.modules, name, None)  # as if the dashboard extra were not installed
+    monkeypatch.delitem(sys.modules, "adaptix.dashboard.server", raising=False)
+    assert 'needs the dashboard extra (starlette is not installed): pip install "adaptix[dashboard]"' in \
+        _refusal(capsys, [str(store_path)])
+
+
 def test_the_default_address_is_this_machine_only():
     from adaptix.cli import build_parser
 

@@ -152,7 +152,10 @@ function onRoute() {
   state.viewVersion = null;
   const {view} = state.route;
   show(view);
-  if (view === "exp") { $("#view-exp").replaceChildren(el("h2", {text: `experiment ${state.route.id}`})); }
+  if (view === "exp") {
+    $("#view-exp").replaceChildren(el("h2", {text: `experiment ${state.route.id}`}),
+                                   el("p", {class: "muted", text: "reading the store…"}));
+  }
   if (view === "overlay") { $("#view-overlay").replaceChildren(); }
   refresh(true);
 }
