@@ -18,6 +18,11 @@ RUN_BLOCKS = 12  # the command-line run's blocks
 BATCH_RUNS, BATCH_BLOCKS = 3, 15
 
 
+def power(joule_w: float) -> dict[str, float]:
+    """A block's Eq. 5 extras as adaptix records them: a part summed over the motors and per motor."""
+    return {"eq5_joule_w": joule_w, "eq5_joule_w_0": joule_w / 2, "eq5_joule_w_1": joule_w / 2, "pitch_range_deg": 3.0}
+
+
 def synthetic_rows(blocks: int, seed: int, first_invalid: int | None = None) -> list[BlockRow]:
     """Block attempts of a made-up run on a bowl: cost falls towards 0.25, one retried block if asked."""
     rows = []
@@ -26,10 +31,10 @@ def synthetic_rows(blocks: int, seed: int, first_invalid: int | None = None) -> 
         cost = 0.25 + 0.05 * math.exp(-b / 5) + 0.001 * ((b * 7 + seed) % 5)
         values = {"stride_angle": angle, "touchdown_pressure": 4.0 - 0.02 * b}
         if b == first_invalid:
-            rows.append(BlockRow(b, 0, values, math.nan, False, "fell", extras={"resistive_power_w": 30.0 + b}))
-            rows.append(BlockRow(b, 1, values, cost, True, told_cost=cost, extras={"resistive_power_w": 31.0 + b}))
+            rows.append(BlockRow(b, 0, values, math.nan, False, "fell", extras=power(30.0 + b)))
+            rows.append(BlockRow(b, 1, values, cost, True, told_cost=cost, extras=power(31.0 + b)))
         else:
-            rows.append(BlockRow(b, 0, values, cost, True, told_cost=cost, extras={"resistive_power_w": 30.0 + b}))
+            rows.append(BlockRow(b, 0, values, cost, True, told_cost=cost, extras=power(30.0 + b)))
     return rows
 
 

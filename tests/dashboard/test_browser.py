@@ -26,7 +26,7 @@ from selenium.webdriver.support.ui import WebDriverWait  # noqa: E402
 from adaptix.dashboard import serving  # noqa: E402
 from adaptix.runs.store import RunStore  # noqa: E402
 
-from conftest import (RUN_BLOCKS, run_result, start_live_run, synthetic_rows, write_batch,  # noqa: E402
+from conftest import (BATCH_BLOCKS, RUN_BLOCKS, run_result, start_live_run, synthetic_rows, write_batch,  # noqa: E402
                       write_recorded_run)
 
 WAIT_S = 20.0
@@ -133,6 +133,14 @@ def test_a_runs_cost_plot_has_a_point_per_block_and_the_views_draw(page):
     driver.get(url + "#/exp/3")
     wait(driver, lambda d: points(d, "band-plot", 2) == 15, "the batch's band never drew")
     shot("montecarlo")
+    driver.get(url + "#/exp/3/unit/run%3D0000")  # one run of the batch, with its Eq. 5 parts recorded
+    wait(driver, lambda d: points(d, "panel-power-plot") == BATCH_BLOCKS, "the power parts never drew")
+    assert driver.execute_script("return document.getElementById('panel-power-plot').data"
+                                 ".map(t => [t.name, t.visible])") == \
+        [["eq5_joule_w", True], ["eq5_joule_w_0", "legendonly"], ["eq5_joule_w_1", "legendonly"]]
+    assert driver.execute_script("return document.getElementById('panel-extras-plot').data[0].name") == \
+        "pitch_range_deg"
+    shot("batch-run")
     driver.get(url + "#/overlay/1,3")
     wait(driver, lambda d: points(d, "overlay-cost-plot", 1) == 15, "the overlay never drew both")
     assert points(driver, "overlay-cost-plot", 0) == RUN_BLOCKS

@@ -376,10 +376,12 @@ function drawUnit(exp, blocks, told, source) {
 
   if (exp.on_sweep) drawPath(exp, told);
 
-  // Eq. 5's parts of the motors' average power, where the plant recorded them (extras in W), then the other extras
+  // Eq. 5's parts of the motors' average power where the block rows have them (extras eq5_<part>_w, summed
+  // over the motors, and eq5_<part>_w_<i> per motor, hidden until picked in the legend), then the other extras
   const extras = [...new Set(blocks.flatMap(b => Object.keys(b.extras || {})))];
-  const power = extras.filter(k => k.endsWith("_w"));
-  const other = extras.filter(k => !k.endsWith("_w"));
+  const perMotor = k => /_w_\d+$/.test(k);
+  const power = extras.filter(k => k.endsWith("_w") || perMotor(k));
+  const other = extras.filter(k => !power.includes(k));
   for (const [id, title, keys] of [["panel-power", "Power parts per block (Eq. 5), W", power],
                                    ["panel-extras", "Other block records (the plant's extras)", other]]) {
     if (!keys.length) continue;
@@ -387,7 +389,7 @@ function drawUnit(exp, blocks, told, source) {
     if (!node) { node = panel(id, title); $("#exp-panels").insertBefore(node, document.getElementById("panel-stats")); }
     Plotly.react(plotDiv(node, `${id}-plot`), keys.map(k => {
       const [ex, ey] = thin(xs, told.map(b => (b.extras || {})[k] ?? null));
-      return {x: ex, y: ey, name: k, mode: "lines", line: {width: 1}};
+      return {x: ex, y: ey, name: k, mode: "lines", line: {width: 1}, visible: perMotor(k) ? "legendonly" : true};
     }), layout("", id === "panel-power" ? "W" : "", `${id}-${exp.id}`), PLOT_CONFIG);
   }
 }
