@@ -150,3 +150,26 @@ def test_only_the_command_line_imports_the_command_line():
                       if not is_command_line(module) for target in targets if is_command_line(target))
     assert not reaching, "\n".join(reaching)
 
+
+#: What each layer may not import: the one-way order of docs/architecture.md (the interfaces at the
+#: bottom, the run machinery and the simulation helpers on them, then experiments, real robots, the
+#: dashboard and the command line).
+_MACHINERY_AND_ABOVE = ("adaptix.runs", "adaptix.experiments", "adaptix.rt", "adaptix.dashboard", "adaptix.cli")
+ABOVE = {
+    **{interface: _MACHINERY_AND_ABOVE for interface in (
+        "adaptix.hooks", "adaptix.plant", "adaptix.parameters", "adaptix.records", "adaptix.metrics",
+        "adaptix.registry", "adaptix.sim")},
+    "adaptix.runs": _MACHINERY_AND_ABOVE[1:],
+}
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def test_no_layer_reaches_up():
+    reaching = sorted(f"{module} imports {target}" for module, targets in import_graph().items()
+                      for layer, above in ABOVE.items() if _within(module, layer)
+                      for target in targets if any(_within(target, a) for a in above))
+    assert not reaching, "\n".join(reaching)
+
