@@ -11,7 +11,9 @@ party declares its module in the ``adaptix`` entry-point group::
 One convention for every factory: its settings or options mapping comes first
 (``None`` meaning "all defaults"); an adapter factory also takes the parameter
 space it adapts and the run's seed. A class whose ``__init__`` has that shape
-is a factory (``Plant``, ``Gait`` and ``CostMetric`` subclasses all do).
+is a factory (``Plant``, ``Gait`` and ``CostMetric`` subclasses all do). The
+``adaptix_reproductions`` hook returns :class:`PaperConditions` objects, defined
+here beside it.
 """
 
 from __future__ import annotations
