@@ -109,7 +109,7 @@ class StoreReader:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self._units_lock = threading.Lock()
+        self._cache_lock = threading.Lock()
         self._described: dict[tuple[str, str], dict[str, Any]] = {}
         self._aggregate_cache: dict[int, tuple[tuple, dict]] = {}
 
@@ -186,7 +186,7 @@ class StoreReader:
         transaction, so an experiment whose counts stand still has the same blocks)."""
         keys = {e["id"]: (e["block_rows"], e["units_complete"], e["units_failed"], e["units_running"],
                           e["status"], e["updated_at"]) for e in listed}
-        with self._units_lock:
+        with self._cache_lock:
             stale = [i for i, key in keys.items() if self._aggregate_cache.get(i, (None,))[0] != key]
         if len(stale) > 50:  # one pass over every block beats many small ones
             fresh = unit_aggregates(conn)
@@ -194,7 +194,7 @@ class StoreReader:
             fresh = {}
             for exp_id in stale:
                 fresh.update(unit_aggregates(conn, exp_id))
-        with self._units_lock:
+        with self._cache_lock:
             for exp_id in stale:
                 self._aggregate_cache[exp_id] = (keys[exp_id], fresh.get(exp_id, {}))
             for gone in set(self._aggregate_cache) - set(keys):
@@ -354,7 +354,7 @@ class StoreReader:
     def _describe(self, run: dict[str, Any]) -> dict[str, Any]:
         # Built once per plant and gait with default settings, as `adaptix plugins` does.
         key = (str(run.get("plant")), str(run.get("gait")))
-        with self._units_lock:
+        with self._cache_lock:
             if key not in self._described:
                 self._described[key] = _describe_components(*key)
             return self._described[key]
