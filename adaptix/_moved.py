@@ -80,7 +80,12 @@ class MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         parts = [importlib.import_module(heir) for heir in heirs]
         # the import statement returns what sys.modules holds once this returns: the new module itself,
         # whose own __spec__ and __name__ stay untouched
-        sys.modules[name] = parts[0] if len(parts) == 1 else _Merged(name, parts)
+        if len(parts) == 1:
+            sys.modules[name] = parts[0]
+        else:
+            merged = _Merged(name, parts)
+            merged.__spec__, merged.__loader__ = module.__spec__, self
+            sys.modules[name] = merged
 
 
 def install() -> None:

@@ -41,6 +41,7 @@ def test_a_split_module_reads_each_name_from_its_new_home(monkeypatch):
     assert (old.RunConfig, old.Setup, old.resolve) == (config.RunConfig, setup.Setup, resolve.resolve)
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         old.not_a_name
+    assert old.__spec__.name == "adaptix.config" and not hasattr(old, "__file__")
 
 
 def test_from_import_of_an_old_path(monkeypatch):
