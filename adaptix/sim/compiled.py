@@ -31,7 +31,7 @@ else:
     NUMBA_MISSING = ""
 
 #: the core's compiled modules, which every kernel may call
-CORE_SOURCES = tuple(Path(__file__).with_name(name) for name in ("compiled.py", "contact.py"))
+CORE_SOURCES = tuple(Path(__file__).with_name(name) for name in ("compiled.py", "contact.py", "drive_torque.py"))
 
 
 def cache_dir(sources: tuple[Path, ...]) -> str:

@@ -52,7 +52,10 @@ def ground_height_m(gnd, cell, x_m):
 @njit
 def penetration_m(gnd, cell, x_m, z_m):
     """Depth (m) of a foot at (``x_m``, ``z_m``) below the ground of ``cell``, normal to the slope
-    (positive in the ground)."""
+    (positive in the ground). On a ground whose slope acts in the contact only (``slope_mode =
+    "contact"``: the table's tan row 0, its cos and sin rows the slope) it is the vertical depth
+    below the level ground times cos(slope), the depth below a plane of the slope through the
+    ground under the foot."""
     return (gnd[G_Z, cell] + gnd[G_TAN, cell] * (x_m - gnd[G_X, cell]) - z_m) * gnd[G_COS, cell]
 
 

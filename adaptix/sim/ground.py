@@ -13,7 +13,7 @@ turning them into a profile and its SI figures. A plant's step kernel reads the 
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -57,7 +57,9 @@ class GroundProfile:
 
     In cell n the ground has stiffness K_gnd + x_K(n), damping c + x_c(n) and slope
     slope + x_s(n), each perturbation an AR(1) sequence of Eq. 12. The height is the
-    integral of the slope, continuous across cells. Cells are generated on demand as the
+    integral of the slope, continuous across cells; with ``slope_in_height=False`` (the setting
+    ``slope_mode = "contact"``) the height stays level and the slope only tilts each cell's
+    contact normal and tangent (the cos and sin rows; ``tan_slope`` is then 0). Cells are generated on demand as the
     robot walks on, from the same seeded generators, so the ground is fixed by the seed.
     """
 
@@ -76,8 +78,10 @@ class GroundProfile:
         rng: np.random.Generator,
         start_x_m: float = -2.0,
         chunk_cells: int = 2000,
+        slope_in_height: bool = True,
     ):
         self.cell_length_m = float(cell_length_m)
+        self.slope_in_height = bool(slope_in_height)
         self.start_x_m = float(start_x_m)
         self.nominal = (float(stiffness_n_per_m), float(damping_ns_per_m), float(slope_rad))
         self.uneven = uneven
@@ -109,7 +113,8 @@ class GroundProfile:
         k = np.maximum(k0 + self._sequences[0].take(n), 0.05 * k0)
         c = np.maximum(c0 + self._sequences[1].take(n), 0.0)
         s = s0 + self._sequences[2].take(n)
-        tan_s = np.tan(s)
+        # the slope contact only ("contact"): the ground stays level, its normals tilted by the slope
+        tan_s = np.tan(s) if self.slope_in_height else np.zeros(n)
         z_prev = self.height_at_cell_start[-1] + self.tan_slope[-1] * self.cell_length_m if self.stiffness.size else 0.0
         z = z_prev + np.concatenate(([0.0], np.cumsum(tan_s[:-1]) * self.cell_length_m))
         x = self.end_x_m + np.arange(n) * self.cell_length_m
@@ -192,6 +197,12 @@ class GroundSettings(Settings):
     ground_stiffness_n_per_m: float = Field(default=100e3, gt=0, description="nominal K_gnd (N/m)")
     ground_damping_ns_per_m: float = Field(default=100.0, ge=0, description="nominal ground damping (N s/m)")
     slope_deg: float = Field(default=0.0, ge=-20, le=20, description="mean longitudinal slope, + uphill (deg)")
+    slope_mode: Literal["incline", "contact"] = Field(
+        default="incline",
+        description="how the slope acts (takes effect at the next reset): 'incline', the ground rises along it and "
+        "the robot climbs; 'contact', the ground's height stays level and each foot's contact normal is tilted by "
+        "its cell's slope, the slope a parameter of the point contact beside its stiffness and damping, as Sec. "
+        "4.1.1 lists them (issue 17: the paper may never have made the robot climb)")
     uneven: bool = Field(default=True, description="perturb stiffness, damping, slope along the path (Eq. 12)")
     ar_alpha: float = Field(default=0.95, ge=0, le=1, description="alpha of Eq. 12")
     stiffness_std_fraction: float = Field(default=0.10, ge=0, description="std of K_gnd / nominal")
@@ -220,7 +231,8 @@ class GroundSettings(Settings):
     def ground_profile(self, rng: np.random.Generator) -> GroundProfile:
         """A new ground of these settings, its cells drawn from ``rng``."""
         return GroundProfile(**self.ground_figures(), uneven=self.uneven, alpha=self.ar_alpha,
-                             cell_length_m=self.ground_cell_length_m, rng=rng)
+                             cell_length_m=self.ground_cell_length_m, rng=rng,
+                             slope_in_height=self.slope_mode == "incline")
 
 
 __all__ = ["AR1Sequence", "GroundProfile", "GroundSettings"]

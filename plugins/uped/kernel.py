@@ -22,6 +22,7 @@ import math
 
 from adaptix.sim.contact import (G_C, G_COS, G_K, G_SIN, ground_cell, ground_height_m, near_table_end,
                                  penetration_m)
+from adaptix.sim.drive_torque import joint_torque_nm, voltage_limited_current_a
 
 from .compiled import interpreted, njit
 from .physics import (
@@ -44,8 +45,9 @@ N_ISTATE = 4
 # scalar parameters
 (P_KP, P_KI, P_KD, P_ILIM, P_TS, P_ILIMIT, P_TPA, P_PTD, P_AREA, P_CHAMBER, P_PATM, P_KLIN,
  P_ROD_AREA, P_SUPPLY, P_DEAD, P_KEEP, P_VFAST, P_VCUSH, P_CUSHION, P_CLIM, P_MU, P_PENALTY, P_STOPK,
- P_STOPC, P_STROKE, P_PITCH, P_CLEAR, P_GX0, P_INVCELL, P_MAXCOMP, P_CLOSE_AT_CONTACT) = range(31)
-N_PARAMS = 31
+ P_STOPC, P_STROKE, P_PITCH, P_CLEAR, P_GX0, P_INVCELL, P_MAXCOMP, P_CLOSE_AT_CONTACT,
+ P_RES, P_ETA_DRIVE, P_ETA_BACK, P_COULOMB, P_VISCOUS, P_VBUS) = range(37)
+N_PARAMS = 37
 # leg geometry columns; leg dof columns; kinematics scratch columns (leg_points' results)
 L_OX, L_OZ, L_P0, L_K0, L_L1, L_L2 = range(6)
 D_HIP, D_KNEE, D_PISTON = range(3)
@@ -175,6 +177,8 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
             amps, fs[i, F_INTEGRAL] = hip_current_a(
                 targets[j, i] - q[h], target_velocities[j, i] - v[h], fs[i, F_INTEGRAL], par[P_KP], par[P_KI],
                 par[P_KD], par[P_TS], par[P_ILIM], par[P_ILIMIT])
+            # the amplifier's supply: the winding's voltage (back-EMF included) within the bus voltage
+            amps = voltage_limited_current_a(amps, v[h], par[P_RES], par[P_TPA], par[P_VBUS])
             fs[i, F_AMPS] = amps
             fs[i, F_TAU] = amps * par[P_TPA]
     code = 0
@@ -187,6 +191,9 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
         h, kn, pi = dofs[i, D_HIP], dofs[i, D_KNEE], dofs[i, D_PISTON]
         hx, hz, kx, kz = kin[i, K_HX], kin[i, K_HZ], kin[i, K_KX], kin[i, K_KZ]
         fx, fz, s2, c2 = kin[i, K_FX], kin[i, K_FZ], kin[i, K_S2], kin[i, K_C2]
+        # the hip's current through the gear's losses and the joint's friction (adaptix.sim.drive)
+        hip_torque = joint_torque_nm(fs[i, F_AMPS], v[h], par[P_TPA], par[P_ETA_DRIVE], par[P_ETA_BACK],
+                                     par[P_COULOMB], par[P_VISCOUS])
         s = q[pi]
         ell = geo[i, L_L2] - s
         cell = ground_cell(gnd, fx, gx0, inv_cell)
@@ -215,13 +222,13 @@ def step(j, sub, q, v, f, fs, ist, kin, dofs, geo, gnd, par, targets, target_vel
             fx_sum += wx
             fz_sum += wz
             moment += wx * (fz - z) - wz * (fx - x)
-            f[h] = wx * (fz - hz) - wz * (fx - hx) + fs[i, F_TAU]
+            f[h] = wx * (fz - hz) - wz * (fx - hx) + hip_torque
             f[kn] = wx * (fz - kz) - wz * (fx - kx)
             fp = wx * s2 + wz * c2
         else:
             ist[i, I_CONTACT] = 0
             fs[i, F_NORMAL] = 0.0
-            f[h] = fs[i, F_TAU]
+            f[h] = hip_torque
             f[kn] = 0.0
             fp = 0.0
         if penalty_stop:

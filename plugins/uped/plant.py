@@ -16,8 +16,10 @@ joint springs; the piston's end stops are stiff spring-dampers in that same forc
 (``piston_hard_stop = "penalty"``, default) or DART joint limits (``"joint_limit"``).
 
 Hip motors: a PID at the controller period turns the hip angle error into a current
-command, clipped at the current limit (and the torque limit); the joint torque is
-R_G k_t I, held between samples. Currents and hip velocities are sampled at the
+command, clipped at the current limit (and the torque limit) and at what the bus voltage can
+drive against the back-EMF, held between samples; the joint torque is R_G k_t I through the
+gear's losses less the joint's friction, at each physics step (adaptix.sim.drive; the ideal
+drive by default: R_G k_t I). Currents and hip velocities are sampled at the
 controller period, as the dSpace MicroLabBox of the paper would record them.
 
 Settings and parameter specs: settings.py; block statistics: blocks.py; the valve
@@ -64,6 +66,8 @@ class UPedPlant(SimulatedPlant):
             self.settings.description_overrides,
         )
         self.model = UPedModel(self.settings.urdf_path or urdf_path(), self.description, self.settings.mass_scale)
+        # the hip rotors' reflected inertia on the legs (adaptix.sim.drive: dartpy binds no armature)
+        self.model.add_hip_inertia(self.settings.reflected_inertia_kg_m2(self.description.motor.gear_ratio))
         space = ParameterSpace(self.parameters())
         self._initial_si = space.to_si(space.initial())  # what a block that names no robot parameter walks with
         for leg in LEG_NAMES:
@@ -247,6 +251,9 @@ class UPedPlant(SimulatedPlant):
         par[kernel.P_INVCELL] = 1.0 / self.ground.cell_length_m
         par[kernel.P_MAXCOMP] = self._max_compression
         par[kernel.P_CLOSE_AT_CONTACT] = 1.0 if self.settings.valve_closing == "touchdown" else 0.0
+        par[kernel.P_RES] = motor.resistance_ohm
+        par[[kernel.P_ETA_DRIVE, kernel.P_ETA_BACK, kernel.P_COULOMB, kernel.P_VISCOUS, kernel.P_VBUS]] = (
+            self.settings.kernel_figures())
         return par
 
     def _fall_reason(self, code: int, q) -> str:

@@ -13,6 +13,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
+from adaptix.sim.drive import DriveSettings
 from adaptix.sim.ground import GroundSettings
 from adaptix.parameters import ParameterSpace, ParameterSpec
 from adaptix.plant import LegLayout
@@ -25,11 +26,13 @@ from .description import UPedDescription
 LEGS = LegLayout(("front_left", "front_right", "hind_left", "hind_right"), ("hip",), planar=True)
 
 
-class UPedSettings(GroundSettings):
+class UPedSettings(GroundSettings, DriveSettings):
     """Operating conditions and numerics of the simulated UPed.
 
     The ground settings are the core's (adaptix.sim.ground.GroundSettings: the paper's Sec. 4.1.1
-    uneven ground, 100 kN/m tile or 20 kN/m mulch).
+    uneven ground, 100 kN/m tile or 20 kN/m mulch), and so are the hip drive's
+    (adaptix.sim.drive.DriveSettings: rotor inertia, gear losses, friction, bus voltage; default the
+    ideal torque source R_G k_t I of the paper's Eq. 5, datasheet values in HIP_DRIVE_DATASHEET).
     """
 
     dt_s: float = Field(default=0.001, gt=0, description="physics time step (s); must divide the controller period")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from adaptix.metrics import ElectricalCoT
+from adaptix.sim.drive import HIP_DRIVE_DATASHEET
 from adaptix_gaits.trot import TrotGait
 from adaptix_uped.description import load_description
 from adaptix_uped.blocks import swing_after_liftoff
@@ -137,6 +138,7 @@ def _kernel_run(kernel, seed, switch_to=None, **settings):
     (0, {"dt_s": 0.0005, "swing_valve": "vent", "piston_hard_stop": "joint_limit"}),
     (2, {"swing_valve": "retract_held"}),
     (0, {"valve_closing": "touchdown"}),
+    (1, {**HIP_DRIVE_DATASHEET, "drive_viscous_friction_nms_per_rad": 0.3, "slope_deg": 6.0, "slope_mode": "contact"}),
 ])
 def test_numba_kernel_gives_the_numbers_of_the_python_loop(seed, settings):
     """kernel.step compiled and the same code interpreted (compiled.interpreted): bit-identical blocks,
