@@ -7,7 +7,7 @@ UPed's hips; docs/uped.md, "Hip drive") has, at the joint:
 
 * the rotor's reflected inertia J_rotor R_G^2 (MuJoCo's joint ``armature``). dartpy 6.20 binds no
   armature, so a plant adds it to the driven body's inertia about the joint axis
-  (:meth:`DriveSettings.reflected_inertia_kg_m2`), which also couples it to the parent's rotation:
+  (:func:`add_reflected_inertia`), which also couples it to the parent's rotation:
   the rotor turns with the body, not at R_G times the body's speed relative to the trunk only
   (tests/uped/test_drive.py measures that approximation against the exact armature);
 * gear losses in the form of Modelica's LossyGear: efficiency eta_1 while the motor drives the
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from pydantic import Field
 
 from ..plant import Settings
@@ -76,6 +77,23 @@ class DriveSettings(Settings):
                 math.inf if self.drive_bus_voltage_v is None else self.drive_bus_voltage_v)
 
 
+def add_reflected_inertia(joint, inertia_kg_m2: float) -> np.ndarray:
+    """Add ``inertia_kg_m2`` about a DART revolute ``joint``'s axis to the body it drives: how a rotor's
+    reflected inertia J_rotor R_G^2 enters the dynamics, as dartpy 6.20 binds no joint armature. A moment
+    about the axis through the joint adds the same about the parallel axis through the body's centre of
+    mass. The child body's frame must be the joint's (as DART loads a URDF). Returns the added
+    moment (3 x 3, body frame), for a second model of the same robot (pinocchio)."""
+    if not np.allclose(joint.getTransformFromChildBodyNode().rotation(), np.eye(3)):
+        raise RuntimeError(f"{joint.getName()}: the driven body's frame must be the joint's (URDF)")
+    axis = np.asarray(joint.getAxis(), dtype=float)
+    added = inertia_kg_m2 * np.outer(axis, axis)
+    body = joint.getChildBodyNode()
+    inertia = body.getInertia()
+    inertia.setMoment(inertia.getMoment() + added)
+    body.setInertia(inertia)
+    return added
+
+
 #: UPed's hip drive at the datasheet values (docs/uped.md, "Hip drive: where the energy goes"):
 #: maxon RE 30 (24 V winding) with a GP 32 3-stage 51:1 gearhead
 HIP_DRIVE_DATASHEET = {
@@ -88,4 +106,4 @@ HIP_DRIVE_DATASHEET = {
 }
 
 
-__all__ = ["DriveSettings", "HIP_DRIVE_DATASHEET"]
+__all__ = ["DriveSettings", "HIP_DRIVE_DATASHEET", "add_reflected_inertia"]

@@ -18,6 +18,8 @@ import dartpy as dart
 import numpy as np
 import pinocchio as pin
 
+from adaptix.sim.drive import add_reflected_inertia
+
 from .description import UPedDescription
 from .physics import leg_points
 from .settings import LEGS
@@ -127,21 +129,12 @@ class UPedModel:
 
     def add_hip_inertia(self, inertia_kg_m2: float) -> None:
         """Add ``inertia_kg_m2`` about each hip's axis to the leg it drives (its proximal link), in DART and
-        pinocchio alike: how the hip rotors' reflected inertia J_rotor R_G^2 enters the dynamics, as
-        dartpy binds no joint armature (adaptix.sim.drive). A moment about an axis through the hip adds
-        the same about the parallel axis through the link's centre of mass. Zero changes nothing."""
+        pinocchio alike (adaptix.sim.drive.add_reflected_inertia): how the hip rotors' reflected inertia
+        J_rotor R_G^2 enters the dynamics, as dartpy binds no joint armature. Zero changes nothing."""
         if inertia_kg_m2 == 0.0:
             return
         for leg in LEG_NAMES:
-            joint = self.skeleton.getJoint(f"{leg}_hip")
-            if not np.allclose(joint.getTransformFromChildBodyNode().rotation(), np.eye(3)):
-                raise RuntimeError(f"{leg}_hip: the proximal link's frame must be the joint's (URDF)")
-            axis = np.asarray(joint.getAxis(), dtype=float)
-            added = inertia_kg_m2 * np.outer(axis, axis)
-            body = joint.getChildBodyNode()
-            inertia = body.getInertia()
-            inertia.setMoment(inertia.getMoment() + added)
-            body.setInertia(inertia)
+            added = add_reflected_inertia(self.skeleton.getJoint(f"{leg}_hip"), inertia_kg_m2)
             pin_joint = self.pin_model.getJointId(f"{leg}_hip")
             old = self.pin_model.inertias[pin_joint]
             self.pin_model.inertias[pin_joint] = pin.Inertia(old.mass, old.lever, old.inertia + added)

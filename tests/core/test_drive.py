@@ -118,3 +118,25 @@ def test_energy_bookkeeping_on_a_single_joint():
     duration = n * dt
     assert (parts.positive_mechanical_w[0] - parts.negative_mechanical_w[0]) * duration == pytest.approx(converted)
     assert parts.negative_mechanical_w[0] > 0.1 * parts.positive_mechanical_w[0]  # it did brake
+
+
+def test_solo12_walks_with_a_lossy_drive_and_pays_for_it():
+    """The same drive settings on Solo-12's twelve joints (the wiring; Solo's own drive figures are
+    not identified): a block walks, and its CoT rises over the ideal drive's."""
+    solo = pytest.importorskip("adaptix_solo.plant")
+    from adaptix.metrics import ElectricalCoT
+    from adaptix.parameters import ParameterSpace
+    from adaptix_gaits.trot import TrotGait
+
+    lossy = {"drive_gear_efficiency_driving": 0.8, "drive_gear_efficiency_backdriven": 0.7,
+             "drive_coulomb_friction_nm": 0.02, "drive_rotor_inertia_kg_m2": 6e-6, "drive_bus_voltage_v": 24.0}
+    cots = []
+    for settings in ({}, lossy):
+        plant = solo.Solo12Plant({"cost_noise_std": 0.0, **settings})
+        plant.reset(0)
+        gait = TrotGait()
+        space = ParameterSpace(plant.parameters() + gait.parameters())
+        record = plant.run_block(gait, space.to_si(space.initial()), 3)
+        assert record.valid
+        cots.append(ElectricalCoT().compute(record))
+    assert cots[1] > 1.05 * cots[0]

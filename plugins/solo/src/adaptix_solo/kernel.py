@@ -35,6 +35,7 @@ from pathlib import Path
 from adaptix.sim.compiled import interpreted, kernel_compiler
 # the ground table's rows and lookup and the contact law are the core's (G_X, G_Z: the rows a caller fills, as
 # tests/solo/test_solo_model.py does, named here too)
+from adaptix.sim.drive_torque import joint_torque_nm, voltage_limited_current_a
 from adaptix.sim.contact import (G_C, G_COS, G_K, G_SIN, G_X, G_Z, contact_force, ground_cell,  # noqa: F401
                                  ground_height_m, near_table_end, penetration_m)
 
@@ -50,7 +51,9 @@ N_STATE = 44
 # parameters par: scalars, then the twelve PD stiffnesses and dampings
 P_TPA, P_ILIMIT, P_MU, P_GX0, P_INVCELL, P_TILT_COS, P_CLEAR, P_STEER, P_STEER_MAX = range(9)
 P_KP, P_KD = 9, 21
-N_PARAMS = 33
+# the drive (adaptix.sim.drive): coil resistance, gear efficiencies, joint friction, bus voltage
+P_RES, P_ETA_DRIVE, P_ETA_BACK, P_COULOMB, P_VISCOUS, P_VBUS = range(33, 39)
+N_PARAMS = 39
 # per-sample commands ctl (n x 32): joint targets, their rates, the gait's hip sweeps, their rates
 C_TARGET, C_RATE, C_SWEEP, C_SWEEP_RATE = 0, 12, 24, 28
 N_CTL = 32
@@ -209,12 +212,14 @@ def step(j, sub, q, v, f, st, geo, gnd, par, ctl, scratch, rec, record):
                 target_velocity += side * ctl[j, C_SWEEP_RATE + leg]
             cmd = (par[P_KP + k] * (target - q[6 + k]) + par[P_KD + k] * (target_velocity - v[6 + k])) / tpa
             cmd = ilimit if cmd > ilimit else (-ilimit if cmd < -ilimit else cmd)
+            cmd = voltage_limited_current_a(cmd, v[6 + k], par[P_RES], tpa, par[P_VBUS])
             st[S_AMPS + k] = cmd
             st[S_TAU + k] = cmd * tpa
     for k in range(6):
         f[k] = 0.0
-    for k in range(12):
-        f[6 + k] = st[S_TAU + k]
+    for k in range(12):  # the current through the gear's losses and the joint's friction
+        f[6 + k] = joint_torque_nm(st[S_AMPS + k], v[6 + k], par[P_TPA], par[P_ETA_DRIVE], par[P_ETA_BACK],
+                                   par[P_COULOMB], par[P_VISCOUS])
     mu = par[P_MU]
     wx, wy, wz = v[0], v[1], v[2]
     for i in range(4):

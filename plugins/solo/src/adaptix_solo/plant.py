@@ -44,21 +44,23 @@ from adaptix.plant import Gait, LegLayout
 from adaptix.records import MotorConstants
 from adaptix.sim.dart_world import physics_substeps, skeleton_world
 from adaptix.sim.gait_sampling import sample_gait, swing_intervals
+from adaptix.sim.drive import DriveSettings, add_reflected_inertia
 from adaptix.sim.ground import GroundSettings
 from adaptix.sim.simulated import SimulatedPlant
 
 from . import kernel
 from .description import SOLO12_ACTUATOR, ActuatorConstants
-from .model import LEG_PREFIXES, N_DOFS, SoloModel
+from .model import JOINT_NAMES, LEG_PREFIXES, N_DOFS, SoloModel
 
 FRONT = np.array([True, True, False, False])
 
 
-class Solo12Settings(GroundSettings):
+class Solo12Settings(GroundSettings, DriveSettings):
     """Operating conditions, controller gains and numerics of the simulated Solo-12.
 
     The ground settings are the core's, the same as UPed's (adaptix.sim.ground.GroundSettings:
-    the paper's Sec. 4.1.1 uneven ground, 100 kN/m).
+    the paper's Sec. 4.1.1 uneven ground, 100 kN/m), and so are the drive's of every joint
+    (adaptix.sim.drive.DriveSettings; default the ideal torque source R_G k_t I).
     """
 
     dt_s: float = Field(default=1.0 / 3000.0, gt=0,
@@ -124,6 +126,10 @@ class Solo12Plant(SimulatedPlant):
         super().__init__(settings)
         self.actuator: ActuatorConstants = SOLO12_ACTUATOR
         self.model = SoloModel(self.settings.urdf_path)
+        reflected = self.settings.reflected_inertia_kg_m2(self.actuator.gear_ratio)
+        if reflected:  # the rotors' inertia on the bodies their joints drive (DART only: dartpy binds no armature)
+            for name in JOINT_NAMES:
+                add_reflected_inertia(self.model.skeleton.getJoint(name), reflected)
         g = self.model.geometry
         self.upper_leg_m = float(np.linalg.norm(g[0, 6:9:2]))  # KFE origin below HFE (x-z)
         self.lower_leg_m = float(np.linalg.norm(g[0, 9:12:2]))  # foot below KFE (x-z)
@@ -384,6 +390,9 @@ class Solo12Plant(SimulatedPlant):
         par[kernel.P_STEER_MAX] = self.settings.heading_max_fraction
         par[kernel.P_KP:kernel.P_KP + 12] = kp
         par[kernel.P_KD:kernel.P_KD + 12] = kd
+        par[kernel.P_RES] = self.actuator.resistance_ohm
+        par[[kernel.P_ETA_DRIVE, kernel.P_ETA_BACK, kernel.P_COULOMB, kernel.P_VISCOUS, kernel.P_VBUS]] = (
+            self.settings.kernel_figures())
         n = len(targets)
         ctl = np.zeros((n, kernel.N_CTL))
         ctl[:, kernel.C_TARGET:kernel.C_TARGET + 12] = targets
