@@ -5,6 +5,8 @@
     python -m adaptix_uped.fidelity grid --omega 105  # coarse CoT grid over (r, P_td)
     python -m adaptix_uped.fidelity dt                # CoT at dt and dt/2
     python -m adaptix_uped.fidelity dt --grid --p 2,2.5,3,3.5,4,5,6,8,10   # ... over a whole grid
+    python -m adaptix_uped.fidelity energy            # CoT and Eq. 5's parts at Table 2's optima (flat, +-6 deg),
+                                                      # ideal vs datasheet hip drive, slope incline vs contact
 
 ``--set KEY=VALUE`` (repeatable) passes plant settings, e.g. ``--set description_path=variant.toml
 --set urdf_path=variant.urdf`` to measure a variant of the robot description (docs/uped.md, "Calibration").
@@ -21,8 +23,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from adaptix.metrics import ElectricalCoT
+from adaptix.metrics import STANDARD_GRAVITY_M_S2, ElectricalCoT
+from adaptix.records import EQ5_PARTS, eq5_part_means_w
 from adaptix.runs.config import parse_set
+from adaptix.sim.drive import HIP_DRIVE_DATASHEET
 
 # (omega deg/s, r deg, P_td 1e5 Pa, paper's V m/s): Table 2's flat 100 kN/m optima
 PAPER_POINTS = ((70.0, 13.5, 2.0, 0.30), (105.0, 15.0, 2.5, 0.44), (140.0, 18.0, 2.75, 0.65))
@@ -32,8 +36,9 @@ MODEL_OPTIMA = ((70.0, 12.5, 3.0, 0.30), (105.0, 15.0, 3.0, 0.44), (140.0, 17.5,
 
 def evaluate(r_deg: float, p_1e5_pa: float, omega_deg_s: float = 105.0, blocks: int = 2,
              seeds: Sequence[int] = (0,), **settings) -> dict[str, float]:
-    """Mean noiseless CoT, velocity, swing-contact share and pitch range at one point
-    (r in deg, P_td in 1e5 Pa: the parameters' working units)."""
+    """Mean noiseless CoT, velocity, swing-contact share, pitch range and Eq. 5's parts (all hips, W:
+    ``joule_w``, ``positive_mechanical_w``, ``negative_mechanical_w``) at one point (r in deg, P_td in
+    1e5 Pa: the parameters' working units)."""
     from adaptix_gaits.trot import TrotGait
 
     from adaptix.runs.loop import walk_block
@@ -45,7 +50,7 @@ def evaluate(r_deg: float, p_1e5_pa: float, omega_deg_s: float = 105.0, blocks: 
     gait = TrotGait({"hip_angular_velocity_deg_s": omega_deg_s})
     plant = UPedPlant({"cost_noise_std": 0.0, **settings})
     values = values_si([*plant.parameters(), *gait.parameters()], stride_angle=r_deg, touchdown_pressure=p_1e5_pa)
-    cots, speeds, shares, pitch, swing_force = [], [], [], [], []
+    cots, speeds, shares, pitch, swing_force, parts = [], [], [], [], [], []
     invalid = ""
     for seed in seeds:
         plant.reset(seed)
@@ -62,10 +67,14 @@ def evaluate(r_deg: float, p_1e5_pa: float, omega_deg_s: float = 105.0, blocks: 
             shares.append(rec.extras["swing_contact_share"])
             pitch.append(rec.extras["pitch_range_deg"])
             swing_force.append(rec.extras["swing_mean_normal_force_n"])
+            parts.append(rec.eq5_extras())
     if invalid:
         return {"cot": math.nan, "velocity": math.nan, "swing_contact_share": math.nan, "pitch_range_deg": math.nan,
-                "swing_normal_force_n": math.nan, "invalid": invalid}
+                "swing_normal_force_n": math.nan, **{f"{part}_w": math.nan for part in EQ5_PARTS},
+                "invalid": invalid}
     return {"cot": float(np.mean(cots)), "velocity": float(np.mean(speeds)),
+            **{f"{part}_w": w for part, w in eq5_part_means_w(parts).items()},
+            "mass_kg": float(plant.model.total_mass_kg),
             "swing_contact_share": float(np.mean(shares)), "pitch_range_deg": float(np.max(pitch)),
             "swing_normal_force_n": float(np.mean(swing_force)), "invalid": ""}
 
@@ -160,10 +169,39 @@ def _dt(args) -> None:
               f"({100 * (fine - coarse) / coarse:+.2f}%)", flush=True)
 
 
+#: Table 2's optima where docs/uped.md's "Hip drive: where the energy goes" measures Eq. 5's parts:
+#: (slope deg, omega deg/s, r deg, P_td 1e5 Pa, paper's optimum CoT), 100 kN/m
+ENERGY_POINTS = ((0.0, 70.0, 13.5, 2.0, 0.2098), (0.0, 105.0, 15.0, 2.5, 0.2513), (0.0, 140.0, 18.0, 2.75, 0.2932),
+                 (6.0, 105.0, 14.75, 2.5, 0.2705), (-6.0, 105.0, 15.25, 3.25, 0.2460))
+#: the hip drive and slope variants of that table: (label, plant settings)
+ENERGY_VARIANTS = (("ideal drive", {}), ("datasheet drive", HIP_DRIVE_DATASHEET),
+                   ("ideal drive, slope in the contact", {"slope_mode": "contact"}),
+                   ("datasheet drive, slope in the contact", {**HIP_DRIVE_DATASHEET, "slope_mode": "contact"}))
+
+
+def _energy(args) -> None:
+    """CoT and Eq. 5's parts, each as a share of M g V like the CoT (so that the three add up to it),
+    at ENERGY_POINTS for each of ENERGY_VARIANTS (a flat ground has no slope to put in the contact)."""
+    print("| drive, slope | slope (deg) | omega (deg/s) | r (deg) | P_td (1e5 Pa) | paper CoT | CoT | V (m/s) "
+          "| Joule / MgV | driving / MgV | braking / MgV |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, variant in ENERGY_VARIANTS:
+        for slope, omega, r, p, paper in ENERGY_POINTS:
+            if slope == 0.0 and "slope_mode" in variant:
+                continue
+            e = evaluate(r, p, omega, args.blocks, args.seeds, **{**args.settings, **variant, "slope_deg": slope})
+            if e["invalid"]:
+                print(f"| {label} | {slope:+g} | {omega:g} | {r:g} | {p:g} | {paper} | invalid: {e['invalid']} |")
+                continue
+            mgv = e["mass_kg"] * STANDARD_GRAVITY_M_S2 * e["velocity"]
+            print(f"| {label} | {slope:+g} | {omega:g} | {r:g} | {p:g} | {paper} | {e['cot']:.3f} | {e['velocity']:.3f} | "
+                  + " | ".join(f"{e[f'{part}_w'] / mgv:.3f}" for part in EQ5_PARTS) + " |", flush=True)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="UPed fidelity figures")
     sub = parser.add_subparsers(dest="what", required=True)
-    for name, func in (("speeds", _speeds), ("grid", _grid), ("dt", _dt)):
+    for name, func in (("speeds", _speeds), ("grid", _grid), ("dt", _dt), ("energy", _energy)):
         p = sub.add_parser(name)
         p.add_argument("--blocks", type=int, default=2)
         p.add_argument("--seeds", type=lambda s: [int(x) for x in s.split(",")], default=[0, 1])
