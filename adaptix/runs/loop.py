@@ -103,12 +103,16 @@ class ReplayMismatch(RuntimeError):
 
 
 def _same_row(a: BlockRow, b: BlockRow) -> bool:
-    """Field by field, NaN equal to NaN; an extra that is NaN counts as absent (blocks.csv leaves it empty)."""
+    """Field by field, NaN equal to NaN; an extra that is NaN counts as absent (blocks.csv leaves it empty),
+    and so do Eq. 5's parts (``eq5_*``, recorded since issue 17) when one row lacks them: a run recorded
+    before them replays to the same numbers."""
     def same(x, y):
         return x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
 
+    parts_in_both = "eq5_joule_w" in a.extras and "eq5_joule_w" in b.extras
+
     def present(extras):
-        return {k: v for k, v in extras.items() if not math.isnan(v)}
+        return {k: v for k, v in extras.items() if not math.isnan(v) and (parts_in_both or not k.startswith("eq5_"))}
 
     return all(present(a.extras) == present(b.extras) if f.name == "extras" else
                same(getattr(a, f.name), getattr(b, f.name)) for f in fields(BlockRow))

@@ -47,3 +47,16 @@ def test_block_figures_and_their_means():
     assert record(np.zeros((0, 2)), np.zeros((0, 2)), dt=np.zeros(0)).eq5_extras() == {}
     assert BlockRecord(reported_cost=1.0).eq5_extras() == {}
     assert eq5_part_means_w([{}]) == {}
+
+
+def test_a_row_recorded_before_the_parts_replays_as_the_same_row():
+    from adaptix.runs.loop import BlockRow, _same_row
+
+    parts = record([[2.0, 0.0], [-2.0, 1.0]], [[3.0, 0.0], [3.0, -4.0]], dt=[0.01, 0.03]).eq5_extras()
+    old = BlockRow(3, 0, {"stride_angle": 12.0}, 0.2, True, extras={"pitch_range_deg": 4.0})
+    new = BlockRow(3, 0, {"stride_angle": 12.0}, 0.2, True, extras={"pitch_range_deg": 4.0, **parts})
+    assert _same_row(new, old) and _same_row(old, new)
+    other = BlockRow(3, 0, {"stride_angle": 12.0}, 0.2, True,
+                     extras={"pitch_range_deg": 4.0, **parts, "eq5_joule_w": parts["eq5_joule_w"] + 1.0})
+    assert not _same_row(new, other)  # recorded on both sides, the parts are compared
+    assert not _same_row(BlockRow(3, 0, {"stride_angle": 12.0}, 0.2, True, extras={"pitch_range_deg": 5.0}), new)
