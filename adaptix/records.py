@@ -148,6 +148,9 @@ class BlockRecord:
 
 #: the parts of Eq. 5 in :class:`Eq5Parts`' order, as named in the block figures (``eq5_<part>_w``)
 EQ5_PARTS = ("joule", "positive_mechanical", "negative_mechanical")
+#: how a summary or a plot names each part
+EQ5_PART_LABELS = {"joule": "Joule R I^2", "positive_mechanical": "driving (omega tau > 0)",
+                   "negative_mechanical": "braking |omega tau < 0|"}
 
 
 def eq5_part_means_w(block_extras: Iterable[Mapping[str, float]]) -> dict[str, float]:

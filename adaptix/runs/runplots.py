@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only: no display on robots' control PCs or CI
 import matplotlib.pyplot as plt  # noqa: E402
 from ..parameters import unit_label  # noqa: E402
+from ..records import EQ5_PART_LABELS  # noqa: E402
 
 
 def run_traces(blocks: Sequence[int], costs: Sequence[float],
@@ -46,7 +47,7 @@ def run_traces(blocks: Sequence[int], costs: Sequence[float],
         return [cost_png, params_png]
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
     for part, watts in power_parts.items():
-        ax.plot(blocks, watts, lw=0.8, label=part.replace("_", " "))
+        ax.plot(blocks, watts, lw=0.8, label=EQ5_PART_LABELS.get(part, part.replace("_", " ")))
     ax.set_xlabel("block")
     ax.set_ylabel("Eq. 5 part, all motors (W)")
     ax.set_title(title, fontsize=9)

@@ -60,3 +60,20 @@ def test_a_row_recorded_before_the_parts_replays_as_the_same_row():
                      extras={"pitch_range_deg": 4.0, **parts, "eq5_joule_w": parts["eq5_joule_w"] + 1.0})
     assert not _same_row(new, other)  # recorded on both sides, the parts are compared
     assert not _same_row(BlockRow(3, 0, {"stride_angle": 12.0}, 0.2, True, extras={"pitch_range_deg": 5.0}), new)
+
+
+def test_adaptix_run_shows_the_parts(tmp_path, capsys):
+    pytest.importorskip("adaptix_uped")
+    import csv
+
+    from adaptix.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--blocks", "2", "--out", str(out), "--store", str(tmp_path / "s.db")]) == 0
+    line = next(text for text in capsys.readouterr().out.splitlines() if text.startswith("Eq. 5:"))
+    assert "Joule" in line and "driving" in line and "braking" in line and " W" in line
+    assert (out / "power.png").stat().st_size > 0
+    rows = list(csv.DictReader(open(out / "blocks.csv")))
+    for row in rows:  # per hip and summed, in blocks.csv
+        hips = sum(float(row[f"eq5_joule_w_{i}"]) for i in range(4))
+        assert float(row["eq5_joule_w"]) == pytest.approx(hips, rel=1e-12) and hips > 0
