@@ -3,13 +3,14 @@
 Eq. 5 of the paper costs a hip by its current I, its speed omega and the constants R, k_t, R_G
 (:class:`adaptix.records.MotorConstants`). The ideal drive turns I into the joint torque
 R_G k_t I with nothing in between. A real one (a maxon RE 30 with a GP 32 51:1 gearhead on
-UPed's hips; docs/uped.md, "Hip drive") has, at the joint:
+UPed's hips; docs/uped.md, "Hip drive: where the energy goes") has, at the joint:
 
 * the rotor's reflected inertia J_rotor R_G^2 (MuJoCo's joint ``armature``). dartpy 6.20 binds no
   armature, so a plant adds it to the driven body's inertia about the joint axis
-  (:func:`add_reflected_inertia`), which also couples it to the parent's rotation:
-  the rotor turns with the body, not at R_G times the body's speed relative to the trunk only
-  (tests/uped/test_drive.py measures that approximation against the exact armature);
+  (:func:`add_reflected_inertia`). The added inertia then turns with the body in the world,
+  so it also loads the parent's rotation (J more on it, and J between the two), where a real
+  rotor, turning at R_G times the joint's speed, adds there only J / R_G^2 and J / R_G
+  (tests/uped/test_hip_drive.py measures that approximation against the exact armature);
 * gear losses in the form of Modelica's LossyGear: efficiency eta_1 while the motor drives the
   load (omega tau >= 0), eta_2 while the load back-drives the motor;
 * Coulomb and viscous friction at the joint;
@@ -34,6 +35,7 @@ import numpy as np
 from pydantic import Field
 
 from ..plant import Settings
+
 
 class DriveSettings(Settings):
     """The plant settings of a geared DC drive (every actuated joint alike, as Eq. 5 assumes).

@@ -194,7 +194,8 @@ def _energy(args) -> None:
                 print(f"| {label} | {slope:+g} | {omega:g} | {r:g} | {p:g} | {paper} | invalid: {e['invalid']} |")
                 continue
             mgv = e["mass_kg"] * STANDARD_GRAVITY_M_S2 * e["velocity"]
-            print(f"| {label} | {slope:+g} | {omega:g} | {r:g} | {p:g} | {paper} | {e['cot']:.3f} | {e['velocity']:.3f} | "
+            print(f"| {label} | {slope:+g} | {omega:g} | {r:g} | {p:g} | {paper} | {e['cot']:.3f} | "
+                  f"{e['velocity']:.3f} | "
                   + " | ".join(f"{e[f'{part}_w'] / mgv:.3f}" for part in EQ5_PARTS) + " |", flush=True)
 
 

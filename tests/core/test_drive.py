@@ -92,7 +92,8 @@ def test_energy_bookkeeping_on_a_single_joint():
     world.addSkeleton(sk)
     dt = 1e-4
     world.setTimeStep(dt)
-    eta1, eta2, coulomb, viscous, bus = DriveSettings(**{**HIP_DRIVE_DATASHEET, "drive_viscous_friction_nms_per_rad": 0.05}).kernel_figures()
+    drive = DriveSettings(**{**HIP_DRIVE_DATASHEET, "drive_viscous_friction_nms_per_rad": 0.05})
+    eta1, eta2, coulomb, viscous, bus = drive.kernel_figures()
     n = 20000
     amps = 3.0 * np.sin(2 * math.pi * 1.5 * dt * np.arange(n))  # drives, then brakes, then drives back
     omega = np.zeros(n)

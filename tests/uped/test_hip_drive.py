@@ -96,7 +96,7 @@ def test_slope_in_the_contact_only_keeps_the_ground_level():
     for mode in ("incline", "contact"):
         plant, records = _walk(blocks=1, slope_deg=6.0, slope_mode=mode)
         assert records[0].valid
-        heights[mode] = float(plant.skeleton.getPosition(1)) - float(plant.ground.height_m(plant.skeleton.getPosition(0)))
         climbed = float(plant.ground.height_m(plant.skeleton.getPosition(0)))
+        heights[mode] = float(plant.skeleton.getPosition(1)) - climbed
         assert (climbed > 0.05) == (mode == "incline")
     assert heights["contact"] == pytest.approx(heights["incline"], abs=0.03)
