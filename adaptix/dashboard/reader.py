@@ -361,6 +361,7 @@ class StoreReader:
 
 
 def _describe_components(plant: str, gait: str) -> dict[str, Any]:
+    from ..parameters import unit_label
     from ..plant import Plant
     from ..registry import default_registry
 
@@ -373,7 +374,7 @@ def _describe_components(plant: str, gait: str) -> dict[str, Any]:
         try:
             out[f"{kind}_settings"] = obj.settings.model_dump(mode="json")
             for spec in obj.parameters():
-                out["units"].setdefault(spec.name, spec.unit)
+                out["units"].setdefault(spec.name, unit_label(spec.unit))  # x1e5 Pa: the axis holds multiples
         except Exception:  # noqa: BLE001 - a plugin's own code
             pass
         finally:

@@ -81,7 +81,7 @@ def test_blocks_after_gives_only_the_blocks_the_page_lacks(client, store_path):
 def test_one_experiment_has_its_config_units_and_parameter_units(client):
     run = client.get("/api/experiments/1").json()
     assert run["config"]["plant"] == "landscape" and run["config"]["blocks"] == RUN_BLOCKS
-    assert run["parameters"] == {"stride_angle": "deg", "touchdown_pressure": "1e5 Pa"}
+    assert run["parameters"] == {"stride_angle": "deg", "touchdown_pressure": "x1e5 Pa"}  # axis labels: unit_label
     assert run["versions"]["adaptix"] and [u["unit_key"] for u in run["units"]] == ["run"]
     assert run["live_source"] == "store"
     # the sweep of its landscape (noise aside: a sweep measures without it), for its path (Figure 4)
