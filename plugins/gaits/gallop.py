@@ -40,9 +40,8 @@ class GallopGait(HipSweepGait):
     #: every P_td from 17.5 deg on (docs/gaits.md); the trot's 12 deg walks it backward
     initial_stride_angle_deg = 20.0
 
-    def parameters(self):
-        (stride,) = super().parameters()
-        return [stride.with_overrides(initial=self.initial_stride_angle_deg)]
+    def stride_angle_parameter(self):
+        return super().stride_angle_parameter().with_overrides(initial=self.initial_stride_angle_deg)
 
     def footfall(self) -> Mapping[str, float]:
         s = self.settings

@@ -31,7 +31,12 @@ from pydantic import Field
 from adaptix.parameters import ParameterSpec
 from adaptix.plant import Settings
 
+from .attitude import AttitudeFeedback, attitude_parameters
 from .footfall import FootfallGait
+
+
+ATTITUDE_FEEDBACK_SETTING = ("declare the trunk-attitude PD's gains (plugins/gaits/attitude.py) as parameters; "
+                             "a 3-D plant (solo12) applies them; off: only the stride angle, open loop")
 
 
 class HipSweepSettings(Settings):
@@ -45,6 +50,9 @@ class HipSweepSettings(Settings):
             (foot under hip).
         duty_factor: share of the stride each leg spends in stance (its hip sweeping from
             -r to +r); 0.5: stance and swing equally long.
+        attitude_feedback: declare the trunk-attitude PD's four gains as parameters
+            (plugins/gaits/attitude.py), which a 3-D plant (Solo12Plant) applies; off, the gait
+            declares only the stride angle and its targets are open loop.
     """
 
     hip_angular_velocity_deg_s: float = Field(default=105.0, gt=0)
@@ -52,6 +60,7 @@ class HipSweepSettings(Settings):
     front_stance_offset_deg: float = 0.0
     hind_stance_offset_deg: float = 0.0
     duty_factor: float = Field(default=0.5, ge=0.2, le=0.8)
+    attitude_feedback: bool = Field(default=False, description=ATTITUDE_FEEDBACK_SETTING)
 
 
 class HipSweepGait(FootfallGait):
@@ -60,22 +69,32 @@ class HipSweepGait(FootfallGait):
     Settings = HipSweepSettings
     required_joints = ("hip",)
     default_adapted: tuple[str, ...] = ("stride_angle",)
+    #: initial trunk-attitude gains (working units, plugins/gaits/attitude.py) when the settings'
+    #: ``attitude_feedback`` declares them; a missing one is 0
+    initial_attitude_gains: dict[str, float] = {}
 
     def parameters(self) -> list[ParameterSpec]:
-        return [
-            ParameterSpec(
-                name="stride_angle",
-                initial=12.0,
-                lower=10.0,
-                upper=25.0,
-                unit="deg",
-                si_per_unit=math.pi / 180.0,
-                step=0.3,
-                saturation=25.0,
-                description="r: maximum deviation of the hip/shoulder from its static stance angle "
-                "(Aboufazeli et al. 2023, Sec. 3.1); initial 12 deg and range 10-25 deg from Sec. 4.1.1-4.1.2",
-            )
-        ]
+        attitude = attitude_parameters(self.initial_attitude_gains) if self.settings.attitude_feedback else []
+        return [self.stride_angle_parameter(), *attitude]
+
+    def attitude_feedback(self, values_si: Mapping[str, float]) -> AttitudeFeedback | None:
+        """The trunk-attitude PD a 3-D plant applies to the legs' targets (None: off, or all gains 0)."""
+        return AttitudeFeedback.from_values(values_si) if self.settings.attitude_feedback else None
+
+    def stride_angle_parameter(self) -> ParameterSpec:
+        """r, the paper's stride angle (its initial value is what a subclass overrides)."""
+        return ParameterSpec(
+            name="stride_angle",
+            initial=12.0,
+            lower=10.0,
+            upper=25.0,
+            unit="deg",
+            si_per_unit=math.pi / 180.0,
+            step=0.3,
+            saturation=25.0,
+            description="r: maximum deviation of the hip/shoulder from its static stance angle "
+            "(Aboufazeli et al. 2023, Sec. 3.1); initial 12 deg and range 10-25 deg from Sec. 4.1.1-4.1.2",
+        )
 
     @property
     def hip_angular_velocity_rad_s(self) -> float:

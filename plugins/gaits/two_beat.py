@@ -4,9 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .hip_sweep import HipSweepGait, HipSweepSettings
+from pydantic import Field
+
+from .hip_sweep import ATTITUDE_FEEDBACK_SETTING, HipSweepGait, HipSweepSettings
 
 TwoBeatSettings = HipSweepSettings  # the settings' former name
+
+
+class BalancingSettings(HipSweepSettings):
+    """Hip-sweep settings with the trunk-attitude PD on: the pace's and the bound's (two feet down on
+    one side or at one end tip a 3-D trunk, docs/solo12.md "Gaits that balance")."""
+
+    attitude_feedback: bool = Field(default=True, description=ATTITUDE_FEEDBACK_SETTING)
 
 
 class TwoBeatGait(HipSweepGait):
@@ -28,6 +37,9 @@ class BoundGait(TwoBeatGait):
     """Bound: the front pair and the hind pair in antiphase."""
 
     first_pair = ("front_left", "front_right")
+    Settings = BalancingSettings
+    #: pitch PD (deg/deg, ms): on Solo-12 at 210 deg/s it turns -0.1 to -0.6 m/s into forward walking
+    initial_attitude_gains = {"pitch_feedback_gain": 1.0, "pitch_rate_feedback_gain": 30.0}
 
 
 class PaceGait(TwoBeatGait):
@@ -39,4 +51,7 @@ class PaceGait(TwoBeatGait):
     """
 
     first_pair = ("front_left", "hind_left")
+    Settings = BalancingSettings
+    #: roll PD (deg/deg, ms): on Solo-12 at 105 deg/s it cuts the trunk's roll from +-14 to +-4 deg
+    initial_attitude_gains = {"roll_feedback_gain": 3.0, "roll_rate_feedback_gain": 80.0}
     planar_equivalent = "trot"

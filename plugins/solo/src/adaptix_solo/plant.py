@@ -221,12 +221,13 @@ class Solo12Plant(SimulatedPlant):
         targets, velocities, _, sweep, sweep_velocity = self.joint_targets(gait, values_si, n_samples)
         pose = self._stance_pose(values_si["knee_rest_angle"])
         self._walk(pose + (targets - pose) * ramp, velocities * ramp, *block, False, sweep * ramp,
-                   sweep_velocity * ramp)
+                   sweep_velocity * ramp, _attitude_feedback(gait, values_si))
 
     def _walk_counted(self, gait: Gait, values_si: Mapping[str, float], n_samples: int,
                       block: tuple[np.ndarray, np.ndarray]):
         targets, velocities, swing, sweep, sweep_velocity = self.joint_targets(gait, values_si, n_samples)
-        return swing, self._walk(targets, velocities, *block, True, sweep, sweep_velocity)
+        return swing, self._walk(targets, velocities, *block, True, sweep, sweep_velocity,
+                                 _attitude_feedback(gait, values_si))
 
     def _not_walking(self, distance_m: float, duration_s: float) -> str:
         slowest = self.settings.min_forward_velocity_m_s
@@ -372,8 +373,15 @@ class Solo12Plant(SimulatedPlant):
 
     # -- the loop ----------------------------------------------------------------------
     def _walk(self, targets: np.ndarray, target_velocities: np.ndarray, kp: np.ndarray, kd: np.ndarray,
-              record: bool, sweep: np.ndarray | None = None, sweep_velocity: np.ndarray | None = None) -> np.ndarray:
-        """Walk len(targets) control periods; return the recorded rows (kernel.R_* columns)."""
+              record: bool, sweep: np.ndarray | None = None, sweep_velocity: np.ndarray | None = None,
+              attitude=None) -> np.ndarray:
+        """Walk len(targets) control periods; return the recorded rows (kernel.R_* columns).
+
+        ``attitude`` (the gait's trunk-attitude PD, plugins/gaits/attitude.py; None: open loop) adds its
+        offsets to every leg's abduction and hip targets at each control sample, from the trunk's roll,
+        pitch and rates at the sample's start (``trunk_attitude``): a stance leg's torques the trunk, a
+        swing leg's places its foot (applied to the scheduled stance legs only, the pace at 105 deg/s
+        rolled +-14 deg and kept 35% of its stance contact; on all four, +-4 deg and 85%)."""
         sk = self.skeleton
         animation = self._animation
         record = record or animation is not None
@@ -417,7 +425,13 @@ class Solo12Plant(SimulatedPlant):
         v = get_v()
         done = n
         fall = 0
+        rot = np.empty((3, 3))
         for j in range(n):
+            if attitude is not None:  # the IMU's attitude at the sample, into every leg's targets
+                kernel.rotation_matrix(q, rot)
+                abduction, hip = attitude.stance_offsets(*trunk_attitude(rot, v))
+                ctl[j, kernel.C_TARGET:kernel.C_TARGET + 12:3] += abduction
+                ctl[j, kernel.C_TARGET + 1:kernel.C_TARGET + 12:3] += hip
             for sub in range(substeps):
                 code = step(j, sub, q, v, forces, st, geo, gnd, par, ctl, scratch, rec, record)
                 if code:
@@ -459,6 +473,29 @@ class Solo12Plant(SimulatedPlant):
         return rec
 
 
+def _attitude_feedback(gait: Gait, values_si: Mapping[str, float]):
+    """The gait's trunk-attitude PD for these parameter values (plugins/gaits/attitude.py), None without one."""
+    feedback = getattr(gait, "attitude_feedback", None)
+    return feedback(values_si) if feedback is not None else None
+
+
+def trunk_attitude(rotation: np.ndarray, angular_velocity: np.ndarray) -> tuple[float, float, float, float]:
+    """Roll phi, pitch theta (rad) and their rates (rad/s) of the trunk, as its IMU gives them.
+
+    ``rotation`` is the trunk's rotation matrix (trunk to world), ``angular_velocity`` DART's
+    base velocity (its first three entries: the angular velocity, world frame). Z-Y-X Euler
+    angles, R = Rz(psi) Ry(theta) Rx(phi): theta = asin(-R20) (nose down positive),
+    phi = atan2(R21, R22) (left side up positive); the rates are the angular velocity's x and
+    y components in the heading frame (yaw psi removed), exact at a level trunk.
+    """
+    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
+    roll = math.atan2(rotation[2, 1], rotation[2, 2])
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx, wy = float(angular_velocity[0]), float(angular_velocity[1])
+    return roll, pitch, c * wx + s * wy, -s * wx + c * wy
+
+
 def _base_z_axis(q: np.ndarray) -> np.ndarray:
     """The base's z axis in the world (rows of q)."""
     out = np.empty((len(q), 3))
@@ -476,4 +513,4 @@ def _heading(q: np.ndarray) -> float:
     return math.atan2(rot[1, 0], rot[0, 0])
 
 
-__all__ = ["LEG_PREFIXES", "Solo12Plant", "Solo12Settings", "swing_progress"]
+__all__ = ["LEG_PREFIXES", "Solo12Plant", "Solo12Settings", "swing_progress", "trunk_attitude"]

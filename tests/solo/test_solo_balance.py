@@ -1,0 +1,48 @@
+"""Solo-12 with the trunk-attitude PD (plugins/gaits/attitude.py): the plant's attitude and a pace that balances."""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("adaptix_solo")
+
+from adaptix_gaits.two_beat import PaceGait  # noqa: E402
+from adaptix_solo.plant import Solo12Plant, trunk_attitude  # noqa: E402
+
+
+def _rotation_y(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rotation_z(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_trunk_attitude_pitch_nose_down_and_rates_in_the_heading_frame():
+    # a trunk turned 90 deg left, then pitched 0.1 rad about its own y axis (nose down)
+    rotation = _rotation_z(math.pi / 2) @ _rotation_y(0.1)
+    roll, pitch, roll_rate, pitch_rate = trunk_attitude(rotation, np.array([0.0, 0.3, 0.0]))
+    assert pitch == pytest.approx(0.1) and roll == pytest.approx(0.0, abs=1e-12)
+    # the world's +y is the heading's +x when facing +y: a roll rate
+    assert roll_rate == pytest.approx(0.3) and pitch_rate == pytest.approx(0.0, abs=1e-12)
+
+
+def _pace_velocity(values_si):
+    plant = Solo12Plant({"cost_noise_std": 0.0, "min_forward_velocity_m_s": None})
+    plant.reset(0)
+    gait = PaceGait({"hip_angular_velocity_deg_s": 210.0})
+    record = plant.run_block(gait, values_si, 5)
+    assert record.valid
+    return record.mean_forward_velocity_m_s
+
+
+def test_pace_at_210_deg_s_walks_forward_with_its_roll_feedback():
+    plant = Solo12Plant()
+    values = {p.name: p.initial * p.si_per_unit for p in plant.parameters() + PaceGait().parameters()}
+    open_loop = dict(values, roll_feedback_gain=0.0, roll_rate_feedback_gain=0.0)
+    balanced = _pace_velocity(values)
+    assert balanced > 0.15  # measured 0.37 m/s
+    assert _pace_velocity(open_loop) < 0.0  # open loop it walks backward (measured -0.2 m/s)
