@@ -3,6 +3,7 @@ and block records; claims on units and the CSV export are its two mixins (:mod:`
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sqlite3
@@ -22,6 +23,25 @@ from .export import CsvExport
 from .schema import EXPERIMENT_STATUSES, _block_columns, check_tables, create_or_upgrade
 
 DEFAULT_STORE_PATH = Path("adaptix-runs") / "adaptix.db"
+
+#: What a damaged store file raises while it is read: SQLite's own errors, and a stored JSON text,
+#: number or name that no longer decodes (issue 22's fuzzing found each).
+_DAMAGE = (sqlite3.DatabaseError, ValueError, TypeError, KeyError)
+
+
+def _reads_stored_data(method):
+    """A read of stored rows: a damaged file ends in a StoreError that says so, never in an
+    exception from deep inside sqlite3 or json."""
+    @functools.wraps(method)
+    def reading(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except StoreError:
+            raise
+        except _DAMAGE as exc:
+            raise StoreError(f"run store {self.path} is damaged ({type(exc).__name__}: {exc}); "
+                             "move it aside and start a new store (or restore a copy)") from None
+    return reading
 
 
 def default_store_path() -> Path:
@@ -62,7 +82,10 @@ class RunStore(UnitClaims, CsvExport):
             with self._write() as conn:
                 create_or_upgrade(conn, self.path)
             check_tables(self._conn, self.path)
-        except sqlite3.DatabaseError as exc:
+        except StoreError:
+            self._conn.close()
+            raise
+        except _DAMAGE as exc:  # SQLite's errors, and a damaged header's text that no longer decodes
             self._conn.close()
             raise StoreError(f"run store {self.path} is damaged or not an adaptix run store ({exc}); "
                              "move it aside and start a new store (or restore a copy)") from None
@@ -135,6 +158,7 @@ class RunStore(UnitClaims, CsvExport):
             )
             return int(cur.lastrowid)
 
+    @_reads_stored_data
     def find_experiment(self, kind: str, name: str, config: Mapping[str, Any], *,
                         seed: int | None = None) -> int | None:
         """The newest experiment of this kind and name with this config (and
@@ -205,6 +229,7 @@ class RunStore(UnitClaims, CsvExport):
         if cur.rowcount != 1:
             raise StoreError(f"no experiment {exp_id} in {self.path}")
 
+    @_reads_stored_data
     def experiment(self, exp_id: int) -> dict[str, Any]:
         """One experiment as a dict (see :meth:`list_experiments`)."""
         found = self._experiments("e.id = ?", (exp_id,))
@@ -212,6 +237,7 @@ class RunStore(UnitClaims, CsvExport):
             raise StoreError(f"no experiment {exp_id} in {self.path}")
         return found[0]
 
+    @_reads_stored_data
     def list_experiments(self) -> list[dict[str, Any]]:
         """Every experiment, oldest first: id, kind, name, config, seed,
         versions, created_at, updated_at, status, statistics (None until
@@ -308,16 +334,19 @@ class RunStore(UnitClaims, CsvExport):
             )
             conn.execute("DELETE FROM blocks WHERE experiment_id = ? AND unit_key = ?", (exp_id, key))
 
+    @_reads_stored_data
     def completed_keys(self, exp_id: int) -> set[str]:
         return {r[0] for r in self._conn.execute(
             "SELECT unit_key FROM work_units WHERE experiment_id = ? AND status = 'complete'", (exp_id,))}
 
+    @_reads_stored_data
     def results(self, exp_id: int) -> dict[str, dict[str, Any]]:
         """Every completed unit's result, sorted by key."""
         return {k: json.loads(v) for k, v in self._conn.execute(
             "SELECT unit_key, result_json FROM work_units WHERE experiment_id = ? AND status = 'complete'"
             " ORDER BY unit_key", (exp_id,))}
 
+    @_reads_stored_data
     def units(self, exp_id: int) -> list[dict[str, Any]]:
         """Every unit's bookkeeping, sorted by key: unit_key, status, attempts
         (times submitted), error, started_at, finished_at."""
@@ -327,6 +356,7 @@ class RunStore(UnitClaims, CsvExport):
         names = [c[0] for c in cur.description]
         return [dict(zip(names, r)) for r in cur]
 
+    @_reads_stored_data
     def blocks(self, exp_id: int, key: str | None = None) -> list[dict[str, Any]]:
         """Block records as :func:`block_row_to_dict` dicts plus ``unit_key``,
         sorted by unit, block, attempt; one unit's when ``key`` is given."""
@@ -341,6 +371,7 @@ class RunStore(UnitClaims, CsvExport):
             out.append({"unit_key": r[0], **{name: _column_out(name, v) for (name, _, _), v in zip(columns, r[1:])}})
         return out
 
+    @_reads_stored_data
     def block_rows(self, exp_id: int, key: str) -> list[BlockRow]:
         """One unit's block records as :class:`adaptix.runs.loop.BlockRow` objects."""
         return [block_row_from_dict(d) for d in self.blocks(exp_id, key)]
