@@ -83,7 +83,7 @@ def main(args) -> int:
             default_out = run.with_suffix(".gif")
             title = run.stem
         else:
-            if args.block is None or args.block < 1:
+            if args.block is None:
                 err.print("[red]adaptix animate:[/] --block N (1-based) is needed with a run folder")
                 return 2
             if not (run / "summary.json").is_file():

@@ -76,8 +76,6 @@ def main(args) -> int:
             raise ValueError("--adapters names no adapter")
         if len(set(adapters)) != len(adapters):
             raise ValueError("--adapters names an adapter twice")
-        if args.runs < 1:
-            raise ValueError("--runs must be at least 1")
         config = load_config(args.config, run_overrides(args, blocks=args.blocks))
         steps = merge_steps(parse_step(c) for c in args.change)
         if steps:

@@ -113,8 +113,10 @@ def test_bad_arguments(tmp_path, capsys):
     assert "unknown adapter 'nosuch'" in capsys.readouterr().err
     assert main(["compare", "--plant", "landscape", "--adapters", "spsa,spsa", "--executor", "serial",
                  "--store", str(tmp_path / "s.db")]) == 2
-    assert main(["compare", "--plant", "landscape", "--adapters", "spsa", "--runs", "0", "--executor", "serial",
-                 "--store", str(tmp_path / "s.db")]) == 2
+    with pytest.raises(SystemExit) as exit_:  # refused by the parser (adaptix/cli/numbers.py), before any store
+        main(["compare", "--plant", "landscape", "--adapters", "spsa", "--runs", "0", "--executor", "serial",
+              "--store", str(tmp_path / "s2.db")])
+    assert exit_.value.code == 2 and not (tmp_path / "s2.db").exists()
 
 
 def test_on_a_dask_cluster_the_same_numbers(tmp_path):
