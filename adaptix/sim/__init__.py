@@ -10,5 +10,5 @@
 * :mod:`~adaptix.sim.animation`: animations of a recorded block.
 
 The old paths ``adaptix.ground``, ``adaptix.dart_world``, ``adaptix.simulated`` and
-``adaptix.animation`` re-export these modules for one release.
+``adaptix.animation`` still import these modules for one release, through :mod:`adaptix._moved`.
 """

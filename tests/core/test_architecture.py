@@ -173,3 +173,10 @@ def test_no_layer_reaches_up():
                       for target in targets if any(_within(target, a) for a in above))
     assert not reaching, "\n".join(reaching)
 
+
+
+def test_at_most_twelve_modules_at_the_top_level():
+    """adaptix/'s top level reads like the architecture: the interfaces and registry; the rest lives in
+    subpackages named by their job (docs/architecture.md), old paths served by adaptix/_moved.py."""
+    top = sorted(p.name for p in (ROOT / "adaptix").glob("*.py"))
+    assert len(top) <= 12, top
