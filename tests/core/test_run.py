@@ -98,7 +98,8 @@ def test_config_file_and_flags(tmp_path):
         (["--plant", "nope"], "unknown plant 'nope'; available: landscape"),
         (["--plant", "landscape", "--adapter", "sgd-tahn"],
          "available: bo, cma, cyclic-sgd, esc, nevergrad:*, sgd-sign, sgd-tanh, spsa"),
-        (["--plant", "landscape", "--blocks", "0"], "blocks: Input should be greater than or equal to 1"),
+        # (--blocks 0 is the parser's to refuse: tests/core/test_cli_numbers.py; a config's blocks = 0 is the schema's)
+        (["--plant", "landscape", "--set", "blocks=0"], "blocks: Input should be greater than or equal to 1"),
     ],
 )
 def test_wrong_input_exits_nonzero_and_writes_nothing(tmp_path, capsys, args, needle):
