@@ -7,7 +7,7 @@ import argparse
 
 def add_parser(sub) -> None:
     from .common import add_execution_options, add_run_options
-    from .numbers import COST, COUNT
+    from .numbers import BLOCKS, COST, RUNS
 
     p = sub.add_parser(
         "compare", help="several adapters, same seeds and noise: blocks to 5 %%, regret, steady state, recovery",
@@ -27,8 +27,8 @@ def add_parser(sub) -> None:
     )
     add_run_options(p)
     p.add_argument("--adapters", required=True, help="comma-separated adapter names (adaptix plugins lists them)")
-    p.add_argument("--runs", type=COUNT, default=20, help="runs per adapter (same seeds for every adapter)")
-    p.add_argument("--blocks", type=COUNT, help="blocks per run (default: the config's, 300)")
+    p.add_argument("--runs", type=RUNS, default=20, help="runs per adapter (same seeds for every adapter)")
+    p.add_argument("--blocks", type=BLOCKS, help="blocks per run (default: the config's, 300)")
     p.add_argument("--change", action="append", default=[], metavar="BLOCK:[plant.|gait.]SETTING=VALUE",
                    help="a schedule step at the start of BLOCK (repeatable; a bare SETTING is a plant setting); "
                    "recovery is counted from the first change")

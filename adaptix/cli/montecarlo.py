@@ -7,7 +7,7 @@ import argparse
 
 def add_parser(sub) -> None:
     from .common import add_execution_options, add_run_options
-    from .numbers import COST, COUNT
+    from .numbers import BLOCKS, COST, RUNS
 
     p = sub.add_parser(
         "montecarlo", help="K seeded online runs: per-block mean/std, steady-state statistics, Figure 5/6 plot",
@@ -23,8 +23,8 @@ def add_parser(sub) -> None:
         "  adaptix montecarlo --plant landscape --runs 20 --optimum 0.2513",
     )
     add_run_options(p)
-    p.add_argument("--runs", type=COUNT, default=50, help="independent runs (the paper: 50)")
-    p.add_argument("--blocks", type=COUNT, help="blocks per run (default: the config's, 300)")
+    p.add_argument("--runs", type=RUNS, default=50, help="independent runs (the paper: 50)")
+    p.add_argument("--blocks", type=BLOCKS, help="blocks per run (default: the config's, 300)")
     p.add_argument("--change", action="append", default=[], metavar="BLOCK:(plant|gait).SETTING=VALUE",
                    help="a schedule step: change a setting at the start of BLOCK (repeatable)")
     p.add_argument("--optimum", type=COST, help="optimum CoT for the final window (e.g. a sweep's minimum): "
@@ -56,7 +56,7 @@ def parse_change(text: str) -> dict:
 
 def main(args) -> int:
     from ..experiments.runner import run_montecarlo
-    from ..runs.config import MAX_RUNS, ConfigError, load_config, validate_config
+    from ..runs.config import ConfigError, load_config, validate_config
     from ..runs.resolve import resolve
     from ..runs.signals import exit_code_of_signal
     from ..runs.store import StoreError
@@ -70,8 +70,6 @@ def main(args) -> int:
             # setting the plant or gait does not have, is refused here with its field path
             config = validate_config({**config.model_dump(), "schedule": [
                 *[s.model_dump() for s in config.schedule], *steps]})
-        if not 1 <= args.runs <= MAX_RUNS:
-            raise ValueError(f"--runs must be 1 to {MAX_RUNS}, not {args.runs}")
         resolve(config).close()  # names and settings are checked before any work starts
         out = out_dir(args, "montecarlo")
     except (ConfigError, ValueError) as exc:

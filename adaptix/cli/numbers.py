@@ -13,6 +13,8 @@ import argparse
 import math
 from dataclasses import dataclass
 
+from ..runs.config import MAX_BLOCKS, MAX_RUNS, MAX_SWEEP_DURATION_S, MAX_SWEEP_REPEATS
+
 #: The largest integer SQLite stores (run store ids, seeds).
 INT64_MAX = 2**63 - 1
 
@@ -49,20 +51,24 @@ class Number:
         return value
 
 
-#: Runs, blocks, repeats, generations: at least one, at most ten million.
-COUNT = Number(int, 1, 10**7)
+#: Blocks of a run (the run config's own limit, stated once in adaptix.runs.config).
+BLOCKS = Number(int, 1, MAX_BLOCKS)
+#: Runs of a Monte Carlo batch or of each adapter in a comparison.
+RUNS = Number(int, 1, MAX_RUNS)
+#: Repeats of each sweep point.
+REPEATS = Number(int, 1, MAX_SWEEP_REPEATS)
 #: Blocks walked before counting: none is fine.
-COUNT_OR_NONE = Number(int, 0, 10**7)
+WARMUP_BLOCKS = Number(int, 0, MAX_BLOCKS)
 #: A 1-based block number.
-BLOCK_NUMBER = Number(int, 1, 10**7)
+BLOCK_NUMBER = Number(int, 1, MAX_BLOCKS)
 #: Worker processes of a local pool.
 WORKERS = Number(int, 1, 1024)
 #: A random seed (stored in the run store's 64-bit integer columns).
 SEED = Number(int, 0, INT64_MAX)
 #: A run store row id.
 STORE_ID = Number(int, 1, INT64_MAX)
-#: Simulated seconds: more than nothing, at most about four months.
-DURATION_S = Number(float, 0.0, 1e7, exclusive_minimum=True)
+#: Simulated seconds per sweep point: more than nothing, at most a day.
+DURATION_S = Number(float, 0.0, MAX_SWEEP_DURATION_S, exclusive_minimum=True)
 #: A cost of transport (or any cost an optimum is given in): positive and finite.
 COST = Number(float, 0.0, 1e9, exclusive_minimum=True)
 #: A positive rate or scale (playback speed, frames per second, a step size).

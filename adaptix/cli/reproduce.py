@@ -11,7 +11,7 @@ import sys
 def add_parser(sub) -> None:
     from ..experiments.reproduce import SCALES
     from .common import add_execution_options
-    from .numbers import COUNT, DURATION_S, SEED, Number
+    from .numbers import BLOCKS, DURATION_S, RUNS, SEED, Number
 
     table2_row = Number(int, 0, 9)  # Table 2 has ten rows
 
@@ -31,8 +31,8 @@ def add_parser(sub) -> None:
     p.add_argument("config", nargs="?", help="TOML base run config (plant, gait, adapter, settings)")
     p.add_argument("--quick", action="store_true", help="same as --scale quick")
     p.add_argument("--scale", choices=list(SCALES), default="paper")
-    p.add_argument("--runs", type=COUNT, help="override the scale's runs per condition")
-    p.add_argument("--blocks", type=COUNT, help="override the scale's blocks per online run")
+    p.add_argument("--runs", type=RUNS, help="override the scale's runs per condition")
+    p.add_argument("--blocks", type=BLOCKS, help="override the scale's blocks per online run")
     p.add_argument("--duration", type=DURATION_S, help="override the scale's simulated seconds per grid point")
     p.add_argument("--conditions", type=table2_row, nargs="*", help="rows of Table 2 to run (0-9; default all)")
     p.add_argument("--no-speed-changes", action="store_true", help="skip Table 3")

@@ -13,7 +13,7 @@ from .common import add_run_options, config_default, fail, run_overrides
 
 
 def add_parser(sub) -> None:
-    from .numbers import COUNT
+    from .numbers import BLOCKS
 
     p = sub.add_parser(
         "run",
@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
     )
     add_run_options(p)
     p.add_argument("--metric", help="cost metric name (default: the plant's own)")
-    p.add_argument("--blocks", type=COUNT, help=f"number of blocks (default: {config_default('blocks')})")
+    p.add_argument("--blocks", type=BLOCKS, help=f"number of blocks (default: {config_default('blocks')})")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.add_argument("--record-blocks", type=_block_list, default=(), metavar="N[,M...]",
                    help="record these blocks into trajectories/block_NNNN.npz for adaptix animate")

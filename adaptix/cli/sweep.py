@@ -10,7 +10,7 @@ QUICK_DURATION_S = 15.0
 
 
 def add_parser(sub) -> None:
-    from .numbers import COUNT, COUNT_OR_NONE, DURATION_S
+    from .numbers import DURATION_S, REPEATS, WARMUP_BLOCKS
 
     p = sub.add_parser(
         "sweep", help="mean CoT over a parameter grid, its minima and a heat map",
@@ -29,9 +29,9 @@ def add_parser(sub) -> None:
                    "parameters over their bounds")
     p.add_argument("--duration", type=DURATION_S, help="simulated seconds per point and repeat (default 180, the "
                    f"paper's 3 minutes; {QUICK_DURATION_S:g} with --quick)")
-    p.add_argument("--repeats", type=COUNT, default=1,
+    p.add_argument("--repeats", type=REPEATS, default=1,
                    help="restarts with different seeds per point, averaged (default: 1)")
-    p.add_argument("--warmup-blocks", type=COUNT_OR_NONE, default=1, help="blocks walked before counting (default: 1)")
+    p.add_argument("--warmup-blocks", type=WARMUP_BLOCKS, default=1, help="blocks walked before counting (default: 1)")
     p.add_argument("--quick", action="store_true", help="a coarse grid of short simulations")
     p.add_argument("--noise", action="store_true", help="keep the plant's CoT measurement noise "
                    "(default: a clean sweep, cost_noise_std = 0)")

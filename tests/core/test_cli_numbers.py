@@ -91,9 +91,11 @@ def test_a_negative_worker_count_is_refused_before_a_store_exists(tmp_path, monk
 
 
 def test_numbers_inside_the_domain_pass_through():
-    from adaptix.cli.numbers import COUNT, DURATION_S, SEED
+    from adaptix.cli.numbers import BLOCKS, DURATION_S, RUNS, SEED
+    from adaptix.runs.config import MAX_RUNS
 
-    assert COUNT("300") == 300 and SEED("0") == 0 and DURATION_S("0.5") == 0.5
-    assert not COUNT.accepts(math.nan)
+    assert BLOCKS("300") == 300 and SEED("0") == 0 and DURATION_S("0.5") == 0.5
+    assert not BLOCKS.accepts(math.nan)
+    assert RUNS.accepts(MAX_RUNS) and not RUNS.accepts(MAX_RUNS + 1)  # the limits are the config's, stated once
     with pytest.raises(argparse.ArgumentTypeError, match="'2.5' is not an integer"):
-        COUNT("2.5")
+        BLOCKS("2.5")

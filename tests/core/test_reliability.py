@@ -19,7 +19,7 @@ import pytest
 
 from adaptix.cli import main
 from adaptix.landscape import LandscapePlant
-from adaptix.runs.config import RunConfig
+from adaptix.runs.config import ConfigError, RunConfig
 from adaptix.runs.resolve import resolve
 from adaptix.runs.run import RunInterrupted, default_out_dir, run_to_dir
 
@@ -493,21 +493,33 @@ def test_montecarlo_change_and_sizes_are_validated_at_once(tmp_path, capsys):
             "--out", str(tmp_path / "mc")]
     for extra, needle in ((["--change", "50:plant.cost_noise_std=0"], "schedule[0].block"),
                           (["--change", "5:plant.nope=1"], "schedule[0].plant_settings.nope"),
-                          (["--change", "5:gait.hip_angular_velocity_deg_s=70"], "walks without a gait"),
-                          (["--runs", "100000000"], "--runs must be 1 to 10000")):
+                          (["--change", "5:gait.hip_angular_velocity_deg_s=70"], "walks without a gait")):
         assert main([*base, *extra]) == 2
         assert needle in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:  # sizes: the parser's (tests/core/test_cli_numbers.py)
+        main([*base, "--runs", "100000000"])
+    assert exit_.value.code == 2
+    assert "--runs: '100000000' is not an integer at least 1 and at most 10000" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("extra, needle", [
-    (["--duration", "nan"], "--duration must be"), (["--duration", "-5"], "--duration must be"),
-    (["--repeats", "0"], "--repeats must be"), (["--grid", "stride_angle=10:25:1e-9", "--grid",
-                                                   "touchdown_pressure=2:10:1"], "at most 100000"),
-])
-def test_sweep_nonsense_is_refused(tmp_path, capsys, extra, needle):
+def test_sweep_nonsense_is_refused(tmp_path, capsys):
     assert main(["sweep", "--plant", "landscape", "--executor", "serial", "-q", "--out", str(tmp_path / "s"),
-                 *extra]) == 2
-    assert needle in capsys.readouterr().err
+                 "--grid", "stride_angle=10:25:1e-9", "--grid", "touchdown_pressure=2:10:1"]) == 2
+    assert "at most 100000" in capsys.readouterr().err
+    for flag, value in (("--duration", "nan"), ("--duration", "-5"), ("--repeats", "0")):  # the parser's
+        with pytest.raises(SystemExit) as exit_:
+            main(["sweep", "--plant", "landscape", "-q", "--out", str(tmp_path / "s"), flag, value])
+        assert exit_.value.code == 2 and f"argument {flag}: '{value}' is not" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_experiment_api_refuses_sizes_the_parser_never_lets_through():
+    from adaptix.experiments.runner import check_sweep
+
+    with pytest.raises(ConfigError, match="--duration must be"):
+        check_sweep([], float("nan"), 1)
+    with pytest.raises(ConfigError, match="--repeats must be"):
+        check_sweep([], 1.0, 0)
 
 
 def test_config_path_that_is_a_directory_or_not_utf8(tmp_path, capsys):
