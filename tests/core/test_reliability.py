@@ -533,7 +533,6 @@ def test_config_path_that_is_a_directory_or_not_utf8(tmp_path, capsys):
 
 def test_a_plants_safe_set_cannot_be_widened(tmp_path):
     from adaptix.registry import Entry, Registry, default_registry
-    from adaptix.runs.config import ConfigError
 
     class Guarded(LandscapePlant):
         def safe_bounds(self):
