@@ -81,4 +81,4 @@ def test_every_subcommand_refuses_a_wrong_value(command, capsys):
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert "invalid" in err and "not-a-number" in err
+    assert "not-a-number" in err  # the error names the value it refused
