@@ -52,6 +52,8 @@ class PaceGait(TwoBeatGait):
 
     first_pair = ("front_left", "hind_left")
     Settings = BalancingSettings
-    #: roll PD (deg/deg, ms): on Solo-12 at 105 deg/s it cuts the trunk's roll from +-14 to +-4 deg
-    initial_attitude_gains = {"roll_feedback_gain": 3.0, "roll_rate_feedback_gain": 80.0}
+    #: roll and pitch PD (deg/deg, ms): on Solo-12 the roll PD cuts the trunk's roll at 105 deg/s from +-14
+    #: to +-4 deg, the pitch PD then turns walking in place into walking forward (docs/solo12.md)
+    initial_attitude_gains = {"roll_feedback_gain": 4.0, "roll_rate_feedback_gain": 200.0,
+                              "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0}
     planar_equivalent = "trot"

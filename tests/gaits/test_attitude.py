@@ -56,6 +56,7 @@ def test_the_gains_are_declared_with_units():
             assert specs[name].description
     assert all(p.initial == 0.0 for p in gaits[0].parameters() if p.name in ATTITUDE_GAINS)
     pace = PaceGait().attitude_feedback(_values(PaceGait()))
-    assert pace.roll_gain == 3.0 and pace.roll_rate_gain == pytest.approx(0.08) and pace.pitch_gain == 0.0
+    assert (pace.roll_gain, pace.pitch_gain) == (4.0, 3.0)
+    assert (pace.roll_rate_gain, pace.pitch_rate_gain) == pytest.approx((0.2, 0.06))  # ms in the working unit
     bound = BoundGait().attitude_feedback(_values(BoundGait()))
     assert bound.pitch_gain == 1.0 and bound.pitch_rate_gain == pytest.approx(0.03) and bound.roll_gain == 0.0

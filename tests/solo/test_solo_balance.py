@@ -39,10 +39,11 @@ def _pace_velocity(values_si):
     return record.mean_forward_velocity_m_s
 
 
-def test_pace_at_210_deg_s_walks_forward_with_its_roll_feedback():
+def test_pace_at_210_deg_s_walks_forward_with_its_attitude_feedback():
     plant = Solo12Plant()
     values = {p.name: p.initial * p.si_per_unit for p in plant.parameters() + PaceGait().parameters()}
-    open_loop = dict(values, roll_feedback_gain=0.0, roll_rate_feedback_gain=0.0)
+    open_loop = dict(values, roll_feedback_gain=0.0, roll_rate_feedback_gain=0.0, pitch_feedback_gain=0.0,
+                     pitch_rate_feedback_gain=0.0)
     balanced = _pace_velocity(values)
-    assert balanced > 0.15  # measured 0.37 m/s
+    assert balanced > 0.15  # measured 0.49 m/s
     assert _pace_velocity(open_loop) < 0.0  # open loop it walks backward (measured -0.2 m/s)

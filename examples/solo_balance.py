@@ -1,0 +1,107 @@
+"""Solo-12's pace, bound and gallop at the trot's hip speeds, with and without the trunk-attitude PD.
+
+    python examples/solo_balance.py                      # the table of docs/solo12.md "Gaits that balance"
+    python examples/solo_balance.py --seeds 0,1 --blocks 1 --omega 210
+
+For each gait, hip speed and seed: ``plant.reset(seed)``, one block to walk in, then
+``--blocks`` blocks of 5 strides, noiseless, at the initial parameters (the pace's and the
+bound's attitude gains are their declared initial values; "open loop" sets the gait
+setting attitude_feedback = false; the gallop's row turns it on with the pace's roll and
+the bound's pitch gains). A seed walks forward when every measured block is valid and its
+mean speed is >= 0.15 m/s (issue 21's target); the CoT (Eqs. 4-5, electrical-cot) is the
+median over the blocks of the seeds that walk forward (a block at a few cm/s divides by its
+small distance: one such block made a mean of 2870), beside the trot's at the same speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from adaptix.runs.config import RunConfig
+from adaptix.runs.resolve import resolve
+
+FORWARD_M_S = 0.15
+PACE_GAINS = {"roll_feedback_gain": 4.0, "roll_rate_feedback_gain": 200.0,
+              "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0}
+ROLL_ONLY = {"roll_feedback_gain": 3.0, "roll_rate_feedback_gain": 80.0,
+             "pitch_feedback_gain": 0.0, "pitch_rate_feedback_gain": 0.0}
+#: (row label, gait, gait settings, parameter values in working units over the initial ones, plant settings)
+ROWS = (
+    ("trot", "trot", {}, {}, {}),
+    ("pace open loop", "pace", {"attitude_feedback": False}, {}, {}),
+    ("pace roll PD (3 deg/deg, 80 ms)", "pace", {}, ROLL_ONLY, {}),
+    ("pace roll + pitch PD (its default)", "pace", {}, {}, {}),
+    ("pace roll + pitch PD, heading loop capped at 0.1", "pace", {}, {}, {"heading_max_fraction": 0.1}),
+    ("bound open loop", "bound", {"attitude_feedback": False}, {}, {}),
+    ("bound pitch PD", "bound", {}, {}, {}),
+    ("gallop open loop", "gallop", {}, {}, {}),
+    ("gallop roll + pitch PD", "gallop", {"attitude_feedback": True}, PACE_GAINS, {}),
+)
+
+
+def measure(gait: str, omega_deg_s: float, gait_settings: dict, values: dict, plant_settings: dict, seeds,
+            blocks: int) -> dict:
+    """Per seed: mean forward speed (m/s) over the measured blocks, or the reason a block was invalid;
+    the CoT of every block of the seeds that walked forward."""
+    config = RunConfig(plant="solo12", gait=gait, adapt=["stride_angle"],
+                       plant_settings={"cost_noise_std": 0.0, "min_forward_velocity_m_s": None, **plant_settings},
+                       gait_settings={"hip_angular_velocity_deg_s": omega_deg_s, **gait_settings})
+    setup = resolve(config, build_adapter=False)
+    try:
+        values_si = setup.values_si({**setup.space.initial(), **values})
+        speeds, invalid, costs = [], [], []
+        for seed in seeds:
+            setup.plant.reset(seed)
+            seed_speeds, seed_costs = [], []
+            for k in range(blocks + 1):
+                record = setup.plant.run_block(setup.gait, values_si, setup.config.strides_per_block)
+                if not record.valid:
+                    invalid.append(record.invalid_reason)
+                    seed_speeds = [math.nan]
+                    break
+                if k:
+                    seed_speeds.append(record.mean_forward_velocity_m_s)
+                    if record.mean_forward_velocity_m_s > 0:
+                        seed_costs.append(setup.metric.compute(record))
+            speeds.append(float(np.mean(seed_speeds)))
+            if speeds[-1] >= FORWARD_M_S:
+                costs.extend(seed_costs)
+        return {"speeds": speeds, "invalid": invalid, "cot": float(np.median(costs)) if costs else math.nan}
+    finally:
+        setup.close()
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--omega", default="105,210", help="hip speeds (deg/s)")
+    p.add_argument("--seeds", default="0,1,2,3,4,5,6,7,8,9")
+    p.add_argument("--blocks", type=int, default=2, help="measured blocks per seed, after one to walk in")
+    p.add_argument("--rows", default=None, help="row labels to run, separated by ';' (default: all)")
+    args = p.parse_args(argv)
+    seeds = [int(s) for s in args.seeds.split(",")]
+    rows = [r for r in ROWS if args.rows is None or r[0] in args.rows.split(";")]
+    print(f"| gait | hip speed (deg/s) | seeds >= {FORWARD_M_S} m/s | mean speed (m/s), min-max | invalid blocks | "
+          "median CoT (walking seeds) | CoT / trot's |")
+    print("|---|---|---|---|---|---|---|")
+    for omega in (float(w) for w in args.omega.split(",")):
+        trot_cot = math.nan
+        for label, gait, settings, values, plant_settings in rows:
+            out = measure(gait, omega, settings, values, plant_settings, seeds, args.blocks)
+            speeds = np.array(out["speeds"])
+            if gait == "trot":
+                trot_cot = out["cot"]
+            valid = speeds[np.isfinite(speeds)]
+            spread = f"{valid.mean():+.2f}, {valid.min():+.2f} to {valid.max():+.2f}" if valid.size else "-"
+            ratio = out["cot"] / trot_cot if math.isfinite(out["cot"]) and math.isfinite(trot_cot) else math.nan
+            reasons = "; ".join(sorted(set(r.split(":")[0] for r in out["invalid"])))
+            print(f"| {label} | {omega:g} | {int((speeds >= FORWARD_M_S).sum())} of {len(seeds)} | {spread} | "
+                  f"{len(out['invalid'])}{' (' + reasons + ')' if reasons else ''} | "
+                  f"{out['cot']:.2f} | {ratio:.2f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
