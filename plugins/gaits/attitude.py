@@ -38,12 +38,12 @@ from adaptix.parameters import ParameterSpec
 
 #: name -> (working unit, SI per working unit, upper bound, SPSA step c, what), lower bound 0 for all
 ATTITUDE_GAINS: dict[str, tuple[str, float, float, float, str]] = {
-    "roll_feedback_gain": ("deg/deg", 1.0, 4.0, 0.1,
+    "roll_feedback_gain": ("deg/deg", 1.0, 8.0, 0.1,
                            "k_phi: legs' abduction (HAA) offset per trunk roll"),
     "roll_rate_feedback_gain": ("ms", 1e-3, 300.0, 5.0,
                                 "d_phi: legs' abduction (HAA) offset per trunk roll rate "
                                 "(deg per deg/s = s; working unit ms)"),
-    "pitch_feedback_gain": ("deg/deg", 1.0, 4.0, 0.1,
+    "pitch_feedback_gain": ("deg/deg", 1.0, 8.0, 0.1,
                             "k_theta: legs' hip (HFE) offset per trunk pitch (nose down positive)"),
     "pitch_rate_feedback_gain": ("ms", 1e-3, 300.0, 5.0,
                                  "d_theta: legs' hip (HFE) offset per trunk pitch rate "
