@@ -83,7 +83,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]
     rows = [r for r in ROWS if args.rows is None or r[0] in args.rows.split(";")]
-    print(f"| gait | hip speed (deg/s) | seeds >= {FORWARD_M_S} m/s | mean speed (m/s), min-max | invalid blocks | "
+    print(f"| gait | hip speed (deg/s) | seeds >= {FORWARD_M_S} m/s | mean speed (m/s), min-max | "
+          "seeds with an invalid block | "
           "median CoT (walking seeds) | CoT / trot's |")
     print("|---|---|---|---|---|---|---|")
     for omega in (float(w) for w in args.omega.split(",")):
