@@ -38,8 +38,9 @@ class BoundGait(TwoBeatGait):
 
     first_pair = ("front_left", "front_right")
     Settings = BalancingSettings
-    #: pitch PD (deg/deg, ms): on Solo-12 at 210 deg/s it turns -0.1 to -0.6 m/s into forward walking
-    initial_attitude_gains = {"pitch_feedback_gain": 1.0, "pitch_rate_feedback_gain": 30.0}
+    #: pitch PD (deg/deg, ms): on Solo-12 at 210 deg/s it turns walking backward into forward in 9 of 10
+    #: seeds (k_theta 0.5-1 and d_theta 20-40 ms tried; docs/solo12.md)
+    initial_attitude_gains = {"pitch_feedback_gain": 0.7, "pitch_rate_feedback_gain": 30.0}
 
 
 class PaceGait(TwoBeatGait):
