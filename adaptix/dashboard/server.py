@@ -39,7 +39,7 @@ from starlette.responses import JSONResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from ..runs.store import StoreError
+from ..runs.store import StoreDamagedError, StoreError
 from . import DEFAULT_HOST, DEFAULT_PORT
 from .reader import StoreReader, check_store, json_safe
 
@@ -62,10 +62,10 @@ def _guarded(handler):
     async def wrapped(request: Request):
         try:
             return await handler(request)
+        except (sqlite3.DatabaseError, json.JSONDecodeError, StoreDamagedError) as exc:  # damaged while served
+            return _error(500, f"the store could not be read ({exc})")
         except (KeyError, StoreError) as exc:
             return _error(404, str(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc))
-        except (sqlite3.DatabaseError, json.JSONDecodeError) as exc:  # damaged while served
-            return _error(500, f"the store could not be read ({exc})")
         except ValueError as exc:
             return _error(400, str(exc))
     return wrapped

@@ -27,7 +27,7 @@ from __future__ import annotations
 from ..provenance import version_differences
 from .claims import CLAIM_LEASE_S, this_process_owner
 from .codecs import block_row_from_dict, block_row_to_dict, config_differences, to_json
-from .errors import ConfigMismatchError, StoreError, VersionMismatchError
+from .errors import ConfigMismatchError, StoreDamagedError, StoreError, VersionMismatchError
 from .schema import EXPERIMENT_STATUSES, SCHEMA_VERSION, UNIT_STATUSES
 from .store import DEFAULT_STORE_PATH, RunStore, default_store_path
 
@@ -39,6 +39,7 @@ __all__ = [
     "UNIT_STATUSES",
     "ConfigMismatchError",
     "RunStore",
+    "StoreDamagedError",
     "StoreError",
     "VersionMismatchError",
     "block_row_from_dict",

@@ -6,6 +6,11 @@ class StoreError(RuntimeError):
     """The store cannot do what was asked; the message says why."""
 
 
+class StoreDamagedError(StoreError):
+    """The store file is damaged (or is no run store): what SQLite or a stored JSON text raised
+    while it was opened or read, in one message."""
+
+
 class ConfigMismatchError(StoreError):
     """A resume whose config differs from the stored experiment's.
 

@@ -18,7 +18,7 @@ from ..provenance import package_versions, version_differences
 from .claims import UnitClaims
 from .codecs import (_canonical, _column_in, _column_out, _now, block_row_from_dict,
                      block_row_to_dict, config_differences, to_json)
-from .errors import ConfigMismatchError, StoreError, VersionMismatchError
+from .errors import ConfigMismatchError, StoreDamagedError, StoreError, VersionMismatchError
 from .export import CsvExport
 from .schema import EXPERIMENT_STATUSES, _block_columns, check_tables, create_or_upgrade
 
@@ -39,7 +39,7 @@ def _reads_stored_data(method):
         except StoreError:
             raise
         except _DAMAGE as exc:
-            raise StoreError(f"run store {self.path} is damaged ({type(exc).__name__}: {exc}); "
+            raise StoreDamagedError(f"run store {self.path} is damaged ({type(exc).__name__}: {exc}); "
                              "move it aside and start a new store (or restore a copy)") from None
     return reading
 
@@ -87,7 +87,7 @@ class RunStore(UnitClaims, CsvExport):
             raise
         except _DAMAGE as exc:  # SQLite's errors, and a damaged header's text that no longer decodes
             self._conn.close()
-            raise StoreError(f"run store {self.path} is damaged or not an adaptix run store ({exc}); "
+            raise StoreDamagedError(f"run store {self.path} is damaged or not an adaptix run store ({exc}); "
                              "move it aside and start a new store (or restore a copy)") from None
         except BaseException:
             self._conn.close()
