@@ -211,7 +211,7 @@ def test_schedule_changes_settings_at_its_block():
 def test_bench_adapter_prints_its_figure(capsys):
     from adaptix.experiments.bench import bench_ask_tell
 
-    assert main(["bench", "adapter"]) == 0
+    assert main(["bench", "adapter", "--quick"]) == 0  # the figure itself is docs/benchmarks.md's, not a test's
     out = capsys.readouterr().out
     assert "sgd-tanh ask/tell pair:" in out and " us " in out
     assert bench_ask_tell(pairs=1000, repeats=1) > 0
