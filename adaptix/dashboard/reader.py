@@ -34,6 +34,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from ..runs.runio import json_safe
 from ..runs.store import SCHEMA_VERSION, RunStore, StoreError, block_row_to_dict
 
 #: What every store of this schema holds (a file without them is not a store).
@@ -471,17 +472,6 @@ def compare_table(e: dict[str, Any], results: dict[str, dict]) -> str | None:
         return result.markdown()
     except (KeyError, TypeError, ValueError):  # units missing or a store of another version's config
         return None
-
-
-def json_safe(obj: Any) -> Any:
-    """NaN and infinities as None (JSON has no NaN); everything else as is."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    return obj
 
 
 __all__ = ["DashboardError", "StoreError", "StoreReader", "check_store", "json_safe"]

@@ -32,7 +32,7 @@ from .config import ConfigError, RunConfig
 from .loop import BlockRow, run_online, steady_state_window
 from .provenance import run_versions, version_differences
 from .resolve import resolve
-from .runio import BlocksWriter, output_error, read_block_rows, write_json
+from .runio import BlocksWriter, json_safe, output_error, read_block_rows, write_json
 from .setup import Setup
 from .signals import signal_number, signals_deferred
 from .store import RunStore, StoreError, config_differences, default_store_path, to_json
@@ -162,7 +162,7 @@ def summarize(setup: Setup, tally: Tally, *, wall_time_s: float, status: str = "
                  "unit": spec.unit, "si_per_unit": spec.si_per_unit, "update_order": i}
         entry.update({k: v for k, v in coords.get(spec.name, {}).items() if k != "name"})
         parameters.append(entry)
-    return _json_safe({
+    return json_safe({
         "status": status,
         "reason": reason,
         "config": resolved_config(setup),
@@ -200,7 +200,7 @@ def _previous(out_dir: Path, setup: Setup, allow_version_change: bool) -> tuple[
     except (OSError, ValueError) as exc:
         raise OutputRefused(f"--resume {out_dir}: cannot read its summary.json ({exc})") from None
     differences = config_differences(json.loads(to_json(summary.get("config", {}))),
-                                     json.loads(to_json(_json_safe(resolved_config(setup)))))
+                                     json.loads(to_json(json_safe(resolved_config(setup)))))
     if differences:
         raise OutputRefused(f"--resume {out_dir}: the config differs from the run's:\n  "
                             + "\n  ".join(differences[:20])
@@ -436,13 +436,3 @@ def plot_run(rows: list[BlockRow], setup: Setup, out_dir: Path) -> list[Path]:
                       out_dir, title=f"{setup.config.plant}/{setup.config.adapter}, seed {setup.config.seed}",
                       power_parts={part: [r.extras.get(f"eq5_{part}_w", math.nan) for r in told] for part in EQ5_PARTS}
                       if told and "eq5_joule_w" in told[-1].extras else None)
-
-
-def _json_safe(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj

@@ -66,6 +66,17 @@ def atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
+def json_safe(obj):
+    """NaN and infinities as None (JSON has no NaN), in nested dicts, lists and tuples; the rest as is."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
 def write_json(path: Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n")
 
