@@ -22,7 +22,8 @@ def add_parser(sub) -> None:
         "for the optimum and run Monte-Carlo online learning for the steady state; run Table 3's two speed "
         "changes; write report.md (ours beside the paper's, column by column), PNG figures and CSV tables.",
         epilog="scales: quick = 3 runs, 2.5 deg x 2e5 Pa grid of 15 s points (a look, under half an hour here); "
-        "medium = 10 runs, 1 deg x 0.5e5 Pa, 30 s; paper = 50 runs, 0.5 deg x 0.25e5 Pa, 180 s; identify = "
+        "medium = 10 runs, 1 deg x 0.5e5 Pa, 30 s; paper = 50 runs, medium's grid, then each optimum refined on the "
+        "paper's 0.25 deg x 0.25e5 Pa cells of 180 s within 1 deg and 0.5e5 Pa of it; identify = "
         "medium's grid to 7e5 Pa, 5 s (the sweeps UPed's identification scores a model on).\n"
         "examples:\n"
         "  adaptix reproduce --quick --out docs/reproduction\n"

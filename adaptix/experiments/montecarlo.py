@@ -11,7 +11,7 @@ import numpy as np
 
 from ..runs.config import RunConfig
 from ..runs.loop import derived_seed, steady_state_window
-from .stats import excess_pct, last_window, per_block_band, stack_runs, steady_state
+from .stats import excess_pct, last_window, mean_ci95, per_block_band, stack_runs, steady_state
 
 
 def run_seed(config: RunConfig, run: int) -> int:
@@ -75,7 +75,9 @@ class MonteCarloResult:
 
     def statistics(self, optima: dict[str, float] | None = None) -> dict:
         """Steady-state mean and std (Sec. 4.1.3 definitions) of the cost and every
-        parameter per window; ``excess_pct`` where ``optima`` gives the window's optimum CoT."""
+        parameter per window, the cost's 95% interval over the runs' window means (``cost.ci95``, a
+        half-width); ``excess_pct`` and its interval's half-width ``excess_ci95_pct`` where ``optima``
+        gives the window's optimum CoT."""
         if not self.complete_runs:
             return {"runs": 0, "aborted_runs": self.aborted_runs, "windows": {}}
         costs = self.costs()
@@ -83,11 +85,15 @@ class MonteCarloResult:
         for w in self.windows():
             entry = {"first_block": w.first, "last_block": w.last,
                      "cost": steady_state(costs, w.first, w.last).as_dict()}
+            # the runs are independent: each run's window mean is one sample of the steady state
+            _, half = mean_ci95(costs[:, w.first - 1:w.last].mean(axis=1))
+            entry["cost"]["ci95"] = half
             for name in self.parameter_names:
                 entry[name] = steady_state(self.values(name), w.first, w.last).as_dict()
             if optima and w.label in optima:
                 entry["optimum_cost"] = optima[w.label]
                 entry["excess_pct"] = excess_pct(entry["cost"]["mean"], optima[w.label])
+                entry["excess_ci95_pct"] = half / optima[w.label] * 100.0  # the optimum taken as exact
             stats["windows"][w.label] = entry
         return stats
 

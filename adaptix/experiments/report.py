@@ -33,6 +33,11 @@ def _f(x, fmt=".4f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
+def _pm(half_width: float) -> str:
+    """`` ± h`` for a finite interval half-width, else nothing."""
+    return f" ± {half_width:.1f}" if half_width is not None and math.isfinite(half_width) else ""
+
+
 @dataclass(frozen=True)
 class Targets:
     """Issue 17's targets on the final model ("Targets, on the final model"): the one set of thresholds
@@ -103,10 +108,12 @@ def table2_rows(results: list[ConditionResult], paper: PaperConditions) -> list[
         out.append({
             "slope_deg": p.slope_deg, "omega_deg_s": p.omega_deg_s, "k_gnd_kn_m": p.k_gnd_kn_m,
             "opt_cost": opt["cost"], "opt_r_deg": opt[R], "opt_p_1e5pa": opt[P],
-            "opt_speed_m_s": optimum_speed_m_s(res.sweep),
+            "opt_speed_m_s": optimum_speed_m_s(res.optimum_sweep),
             "ss_cost": get("cost"), "ss_cost_std": get("cost", "std"),
             "ss_r_deg": get(R), "ss_r_std": get(R, "std"), "ss_p_1e5pa": get(P), "ss_p_std": get(P, "std"),
             "excess_pct": final.get("excess_pct", math.nan),
+            "excess_ci95_pct": final.get("excess_ci95_pct", math.nan),
+            "optimum_from": "refined" if res.optimum_sweep is not res.sweep else "grid",
             "runs": res.stats.get("runs", 0), "aborted_runs": res.stats.get("aborted_runs", 0),
             **{f"paper_{k}": v for k, v in asdict(p).items() if k not in ("slope_deg", "omega_deg_s", "k_gnd_kn_m")},
             "paper_speed_m_s": paper_speed_m_s(p.slope_deg, p.omega_deg_s, p.k_gnd_kn_m),
@@ -140,7 +147,7 @@ def table3_rows(changes: list[SpeedChangeResult], paper: PaperConditions) -> lis
                 "set": ch.name, "omega_deg_s": omega, "window": f"{w['first_block']}-{w['last_block']}",
                 "cost": w["cost"]["mean"], "cost_std": w["cost"]["std"], "r_deg": w[R]["mean"], "r_std": w[R]["std"],
                 "p_1e5pa": w[P]["mean"], "p_std": w[P]["std"], "optimum_cost": opt,
-                "excess_pct": w.get("excess_pct", math.nan),
+                "excess_pct": w.get("excess_pct", math.nan), "excess_ci95_pct": w.get("excess_ci95_pct", math.nan),
                 **{f"paper_{k}": v for k, v in asdict(paper).items() if k not in ("set_name", "omega_deg_s")},
             })
     return out
@@ -366,7 +373,7 @@ def _fitted(paper: PaperConditions) -> str:
 
 def write_report(out: Path, scale: Scale, results: list[ConditionResult], changes: list[SpeedChangeResult],
                  sweeps: dict, *, wall_s: float, command: str, report: Path | None = None,
-                 paper: PaperConditions) -> Path:
+                 paper: PaperConditions, refined: dict | None = None) -> Path:
     from .plots import cost_bands, heatmap, optimum_trends
 
     R, P = paper.stride_angle, paper.touchdown_pressure
@@ -413,8 +420,11 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         "",
         f"On {paper.description}, scale **{scale.name}**: {scale.runs} online runs per condition of "
         f"{scale.blocks} blocks ({scale.change_blocks} for the speed changes); sweep grid {scale.r_step_deg:g} deg x "
-        f"{scale.p_step_1e5pa:g}e5 Pa, {scale.duration_s:g} s simulated per point. The paper: 50 runs of 300 "
-        "blocks, a 0.25 deg x 0.25e5 Pa grid of 3-minute simulations.",
+        f"{scale.p_step_1e5pa:g}e5 Pa, {scale.duration_s:g} s simulated per point"
+        + (f", each optimum refined on {scale.refine.r_step_deg:g} deg x {scale.refine.p_step_1e5pa:g}e5 Pa cells of "
+           f"{scale.refine.duration_s:g} s within {scale.refine.half_r_deg:g} deg and {scale.refine.half_p_1e5pa:g}e5 Pa "
+           "of it (recentred while its best cell lay on an inner edge)" if scale.refine else "")
+        + ". The paper: 50 runs of 300 blocks, a 0.25 deg x 0.25e5 Pa grid of 3-minute simulations.",
         "",
         f"- command: `{command}`" if command else "",
         f"- date: {_dt.date.today().isoformat()}; wall time {wall_s / 60:.1f} min on {platform.machine()} "
@@ -431,7 +441,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
         "paper's from Sec. 4.1.3, given for flat 100 kN/m ground only).",
         "",
         "| slope (deg) | omega (deg/s) | K_gnd (kN/m) | opt CoT | opt r (deg) | opt P_td | speed (m/s) | SS CoT "
-        "| SS r (deg) | SS P_td | excess % |",
+        "| SS r (deg) | SS P_td | excess % (95% interval) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     paper_notes = paper_excess_notes(t2)
@@ -447,7 +457,7 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
             f"| **{_f(r['ss_cost'])} ± {_f(r['ss_cost_std'])}** / {r['paper_ss_cost']:.4f} ± {r['paper_ss_cost_std']:.4f} "
             f"| **{_f(r['ss_r_deg'], '.2f')} ± {_f(r['ss_r_std'], '.2f')}** / {r['paper_ss_r_deg']:.2f} ± {r['paper_ss_r_std']:.2f} "
             f"| **{_f(r['ss_p_1e5pa'], '.2f')} ± {_f(r['ss_p_std'], '.2f')}** / {r['paper_ss_p_1e5pa']:.2f} ± {r['paper_ss_p_std']:.2f} "
-            f"| **{_f(r['excess_pct'], '.1f')}** / {r['paper_excess_pct']:.1f}{mark} |")
+            f"| **{_f(r['excess_pct'], '.1f')}**{_pm(r['excess_ci95_pct'])} / {r['paper_excess_pct']:.1f}{mark} |")
     lines += ["", f"Identification data (opt CoT, opt r, opt P_td, speed): {_fitted(paper)}. Held out (SS CoT, "
               "SS r, SS P_td, excess %): never used in fitting."]
     lines += [""] + [f"{marks[key].strip()} {note}" for key, note in paper_notes.items()]
@@ -461,10 +471,15 @@ def write_report(out: Path, scale: Scale, results: list[ConditionResult], change
                 f"| **{_f(r['cost'])} ± {_f(r['cost_std'])}** / {r['paper_cost']:.4f} ± {r['paper_cost_std']:.4f} "
                 f"| **{_f(r['r_deg'], '.2f')} ± {_f(r['r_std'], '.2f')}** / {r['paper_r_deg']:.2f} ± {r['paper_r_std']:.2f} "
                 f"| **{_f(r['p_1e5pa'], '.2f')} ± {_f(r['p_std'], '.2f')}** / {r['paper_p_1e5pa']:.2f} ± {r['paper_p_std']:.2f} "
-                f"| {_f(r['excess_pct'], '.1f')} |")
+                f"| {_f(r['excess_pct'], '.1f')}{_pm(r['excess_ci95_pct'])} |")
     lines += ["", "## Figures", ""]
     for title, fname in figures:
         lines += [f"### {title}", "", f"![{title}]({rel}{fname})", ""]
+    for key, sweep in sorted((refined or {}).items()):
+        if sweep.optimum:
+            o = sweep.optimum
+            lines.append(f"- refined optimum at slope {key[0]:+g}, omega {key[1]:g}, K_gnd {key[2]:g}: "
+                         f"{o['cost']:.4f} at ({o[R]:g} deg, {o[P]:g}e5 Pa), over {sweep.valid_points} cells")
     for key, sweep in sorted(sweeps.items()):
         if sweep.minima:
             lines.append(f"- minima of the sweep at slope {key[0]:+g}, omega {key[1]:g}, K_gnd {key[2]:g}: "

@@ -24,6 +24,23 @@ from .sweep import GridAxis, SweepResult
 
 
 @dataclass(frozen=True)
+class Refinement:
+    """A finer sweep around each condition's coarse optimum (issue 17, section 4): the paper's
+    0.25 deg x 0.25e5 Pa cells, each evaluated for as long as the paper's 3-minute simulations, so
+    that the online excess is measured against an optimum no coarser than the paper's. The window
+    spans ``half_r_deg`` and ``half_p_1e5pa`` either side of the coarse optimum (clipped to the
+    parameters' bounds) and is recentred, at most ``max_moves`` times, while its best cell lies on
+    an edge that is not a bound (the true optimum is then outside it)."""
+
+    r_step_deg: float = 0.25
+    p_step_1e5pa: float = 0.25
+    half_r_deg: float = 1.0  # two coarse (1 deg) cells' worth: the coarse best is within half a cell
+    half_p_1e5pa: float = 0.5
+    duration_s: float = 180.0  # the paper's evaluation of a grid point
+    max_moves: int = 3
+
+
+@dataclass(frozen=True)
 class Scale:
     """How big a reproduction is."""
 
@@ -36,6 +53,7 @@ class Scale:
     duration_s: float  # simulated seconds per grid point (the paper: 180)
     repeats: int = 1  # restarts per grid point, averaged
     p_upper_1e5pa: float = 10.0  # the sweep grid's highest touchdown pressure (the parameter's upper bound)
+    refine: Refinement | None = None  # a paper-resolution sweep around each coarse optimum
 
 
 SCALES = {
@@ -47,8 +65,11 @@ SCALES = {
     # a candidate model's ten sweeps take about half an hour on two cores instead of two hours
     "identify": Scale("identify", runs=10, blocks=300, change_blocks=600, r_step_deg=1.0, p_step_1e5pa=0.5,
                       duration_s=5.0, p_upper_1e5pa=7.0),
-    "paper": Scale("paper", runs=50, blocks=300, change_blocks=600, r_step_deg=0.5, p_step_1e5pa=0.25,
-                   duration_s=180.0),
+    # the paper's Monte Carlo (50 runs) against optima at the paper's resolution: medium's coarse grid, then
+    # the paper's 0.25 x 0.25 cells of 180 s around each coarse optimum. The paper's whole grid at 180 s a
+    # cell would be ~1100 cells a condition, over two days on two cores; the window is 45 cells.
+    "paper": Scale("paper", runs=50, blocks=300, change_blocks=600, r_step_deg=1.0, p_step_1e5pa=0.5,
+                   duration_s=30.0, refine=Refinement()),
 }
 
 
@@ -101,16 +122,61 @@ def condition_sweep(ctx: ExperimentContext, base: RunConfig, scale: Scale, paper
                      repeats=scale.repeats, name=f"reproduce-{scale.name}-sweep-{key}", label=label or f"sweep {key}")
 
 
+def refined_sweep(ctx: ExperimentContext, base: RunConfig, scale: Scale, paper: PaperConditions,
+                  slope_deg: float, omega_deg_s: float, k_gnd_kn_m: float, coarse: SweepResult) -> SweepResult | None:
+    """The condition's optimum at ``scale.refine``'s resolution: a window of fine cells around the coarse
+    optimum, stored as ``reproduce-<scale>-refine-<condition>-<n>``; recentred on its best cell while that
+    lies on an inner edge. None when the coarse sweep found no valid point."""
+    refine = scale.refine
+    if refine is None or coarse.optimum is None:
+        return None
+    cfg = condition_config(base, paper, slope_deg, omega_deg_s, k_gnd_kn_m, scale.blocks)
+    cfg = cfg.model_copy(update={"plant_settings": {**cfg.plant_settings, "cost_noise_std": 0.0}})
+    R, P = paper.stride_angle, paper.touchdown_pressure
+    full = condition_axes(scale, paper, omega_deg_s)
+    bounds = {R: (full[0].values[0], full[0].values[-1]), P: (full[1].values[0], full[1].values[-1])}
+    steps = {R: (refine.half_r_deg, refine.r_step_deg), P: (refine.half_p_1e5pa, refine.p_step_1e5pa)}
+    units = {R: "deg", P: "1e5 Pa"}
+    centre = {R: coarse.optimum[R], P: coarse.optimum[P]}
+    key = condition_key(slope_deg, omega_deg_s, k_gnd_kn_m)
+    result = None
+    for move in range(refine.max_moves + 1):
+        axes = []
+        for name in (R, P):
+            half, step = steps[name]
+            lo, hi = max(bounds[name][0], centre[name] - half), min(bounds[name][1], centre[name] + half)
+            axes.append(GridAxis.span(name, lo, max(lo, hi), step, units[name]))
+        result = run_sweep(ctx, cfg, axes, duration_s=refine.duration_s, repeats=scale.repeats,
+                           name=f"reproduce-{scale.name}-refine-{key}-{move}", label=f"refine {key}")
+        best = result.optimum
+        if best is None:
+            return None
+        # recentre while the best cell is on an edge of the window that is not a bound of the grid
+        outside = [a for a in axes if best[a.name] in (a.values[0], a.values[-1])
+                   and best[a.name] not in bounds[a.name] and len(a.values) > 1]
+        if not outside:
+            break
+        centre = {R: best[R], P: best[P]}
+    return result
+
+
 @dataclass
 class ConditionResult:
     paper: Table2Row
     sweep: SweepResult
     montecarlo: MonteCarloResult
     stats: dict = field(default_factory=dict)
+    refined: SweepResult | None = None  # the paper-resolution window around the coarse optimum
+
+    @property
+    def optimum_sweep(self) -> SweepResult:
+        """The sweep the optimum comes from: the refined window when there is one, else the coarse grid."""
+        return self.refined if self.refined is not None and self.refined.optimum else self.sweep
 
     @property
     def optimum(self) -> dict:
-        return self.sweep.optimum or {"cost": math.nan, **{a.name: math.nan for a in self.sweep.axes}}
+        sweep = self.optimum_sweep
+        return sweep.optimum or {"cost": math.nan, **{a.name: math.nan for a in sweep.axes}}
 
 
 @dataclass
@@ -135,17 +201,22 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
     rows = [TABLE2[i] for i in (conditions if conditions is not None else range(len(TABLE2)))]
     results: list[ConditionResult] = []
     sweeps: dict[tuple[float, float, float], SweepResult] = {}
+    refined: dict[tuple[float, float, float], SweepResult | None] = {}
     for row in rows:
         cfg = condition_config(base, paper, row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m, scale.blocks)
-        sweep = condition_sweep(ctx, base, scale, paper, row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m)
-        sweeps[(row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m)] = sweep
-        optimum = sweep.optimum["cost"] if sweep.optimum else None
+        cond = (row.slope_deg, row.omega_deg_s, row.k_gnd_kn_m)
+        sweep = condition_sweep(ctx, base, scale, paper, *cond)
+        sweeps[cond] = sweep
+        refined[cond] = refined_sweep(ctx, base, scale, paper, *cond, sweep)
+        result = ConditionResult(row, sweep, MonteCarloResult(cfg, {}), refined=refined[cond])
         if not online:
-            results.append(ConditionResult(row, sweep, MonteCarloResult(cfg, {})))
+            results.append(result)
             continue
+        optimum = result.optimum["cost"] if math.isfinite(result.optimum["cost"]) else None
         mc = run_montecarlo(ctx, cfg, scale.runs, name=f"reproduce-{scale.name}-mc-{row.key}",
                             optima={"final": optimum} if optimum else None, label=f"online {row.key}")
-        results.append(ConditionResult(row, sweep, mc, mc.statistics({"final": optimum} if optimum else None)))
+        results.append(ConditionResult(row, sweep, mc, mc.statistics({"final": optimum} if optimum else None),
+                                       refined=refined[cond]))
 
     changes: list[SpeedChangeResult] = []
     if speed_changes:
@@ -159,9 +230,10 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
             for omega in (before, after):
                 key = (0.0, omega, 100.0)
                 if key not in sweeps:
-                    sweeps[key] = condition_sweep(ctx, base, scale, paper, 0.0, omega, 100.0,
-                                                  label=f"sweep omega {omega:g}")
-                optima.append(sweeps[key].optimum["cost"] if sweeps[key].optimum else math.nan)
+                    sweeps[key] = condition_sweep(ctx, base, scale, paper, *key, label=f"sweep omega {omega:g}")
+                    refined[key] = refined_sweep(ctx, base, scale, paper, *key, sweeps[key])
+                best = (refined.get(key) if refined.get(key) is not None else sweeps[key]).optimum
+                optima.append(best["cost"] if best else math.nan)
             windows = MonteCarloResult(cfg, {}).windows()
             named = {windows[0].label: optima[0], "final": optima[1]}
             mc = run_montecarlo(ctx, cfg, scale.runs, name=f"reproduce-{scale.name}-speed-{name.replace(' ', '')}",
@@ -170,4 +242,4 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
 
     wall_s = time.perf_counter() - start
     return write_report(out, scale, results, changes, sweeps, wall_s=wall_s, command=command, report=report,
-                        paper=paper)
+                        paper=paper, refined={k: v for k, v in refined.items() if v is not None})

@@ -9,8 +9,10 @@ and the per-block spread across runs use the N - 1 normalisation, as MATLAB's
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import numpy as np
 
@@ -56,6 +58,30 @@ def per_block_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def excess_pct(steady_cost: float, optimum_cost: float) -> float:
     """Table 2's last column: (SS(CoT) - opt(CoT)) / opt(CoT) x 100 %."""
     return (steady_cost - optimum_cost) / optimum_cost * 100.0
+
+
+def t_quantile(p: float, dof: int) -> float:
+    """Student's t quantile: exact for 1 and 2 degrees of freedom, else the Cornish-Fisher expansion of
+    Abramowitz and Stegun 26.7.5 about the normal quantile (relative error 1.2e-3 at 3 degrees of freedom,
+    1e-4 at 5, 2e-8 at 29). Written out because scipy is no dependency of the core for one quantile."""
+    if not 0 < p < 1 or dof < 1:
+        raise ValueError(f"t_quantile needs 0 < p < 1 and dof >= 1, got p={p}, dof={dof}")
+    if dof == 1:
+        return math.tan(math.pi * (p - 0.5))
+    if dof == 2:
+        return 2 * (p - 0.5) * math.sqrt(2 / (4 * p * (1 - p)))
+    z = NormalDist().inv_cdf(p)
+    g = ((z**3 + z) / 4, (5 * z**5 + 16 * z**3 + 3 * z) / 96, (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / 384,
+         (79 * z**9 + 776 * z**7 + 1482 * z**5 - 1920 * z**3 - 945 * z) / 92160)
+    return z + sum(gk / dof ** (k + 1) for k, gk in enumerate(g))
+
+
+def mean_ci95(values: Sequence[float]) -> tuple[float, float]:
+    """Mean of independent ``values`` and the half-width of its 95% t interval (NaN for fewer than two)."""
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        return (float(x.mean()) if x.size else math.nan), math.nan
+    return float(x.mean()), float(t_quantile(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
 
 
 def local_minima(values: np.ndarray) -> list[tuple[int, ...]]:

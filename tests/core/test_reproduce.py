@@ -330,3 +330,73 @@ def test_report_lists_figure3_and_table3_misses_with_the_disagreements_and_says_
     rows = list(_csv.DictReader(open(tmp_path / "table2.csv")))
     assert [(r["opt_speed_m_s"], r["paper_speed_m_s"]) for r in rows] == [("0.43", "0.44"), ("0.4", "")]
     assert rows[0]["opt_r_deg"] == "15.0" and rows[1]["paper_excess_from_costs_pct"].startswith("3.977")
+
+
+def test_t_quantile_and_the_mean_interval_match_scipy():
+    import numpy as np
+    import pytest
+    from scipy import stats as sp
+
+    from adaptix.experiments.stats import mean_ci95, t_quantile
+
+    for dof in (1, 2, 3, 5, 9, 49, 200):
+        assert t_quantile(0.975, dof) == pytest.approx(sp.t.ppf(0.975, dof), rel=1.3e-3 if dof == 3 else 1.1e-4)
+    assert t_quantile(0.975, 49) == pytest.approx(sp.t.ppf(0.975, 49), rel=1e-8)
+    x = np.random.default_rng(3).normal(0.26, 0.01, 50)
+    mean, half = mean_ci95(x)
+    lo, hi = sp.t.interval(0.95, 49, loc=x.mean(), scale=sp.sem(x))
+    assert mean == pytest.approx(x.mean()) and half == pytest.approx((hi - lo) / 2, rel=1e-8)
+    assert np.isnan(mean_ci95([0.3])[1])
+
+
+def test_montecarlo_statistics_give_the_excess_with_its_95_percent_interval():
+    import numpy as np
+    import pytest
+
+    from adaptix.experiments.montecarlo import MonteCarloResult
+
+    rng = np.random.default_rng(0)
+    level = rng.normal(0.26, 0.005, 20)  # each run settles at its own level
+    runs = {f"run={i:04d}": {"costs": list(level[i] + rng.normal(0, 0.01, 300)), "values": {"r": [15.0] * 300}}
+            for i in range(20)}
+    stats = MonteCarloResult(RunConfig(blocks=300), runs).statistics({"final": 0.25})
+    final = stats["windows"]["final"]
+    means = np.array([np.mean(r["costs"][200:]) for r in runs.values()])
+    half = 2.093024054408263 * means.std(ddof=1) / np.sqrt(20)  # t(0.975, 19)
+    assert final["cost"]["ci95"] == pytest.approx(half, rel=1e-6)
+    assert final["excess_ci95_pct"] == pytest.approx(half / 0.25 * 100, rel=1e-6)
+    assert final["excess_pct"] == pytest.approx((means.mean() - 0.25) / 0.25 * 100)
+
+
+def test_refinement_sweeps_the_papers_cells_around_the_coarse_optimum_and_recentres_off_an_inner_edge(monkeypatch):
+    """The refined window is centred on the coarse optimum, at the paper's 0.25 x 0.25 cells and 180 s
+    each; when its best cell is on an inner edge, it moves there until the best is inside (a bowl at
+    (16.9, 3.35): the coarse grid's best is (16, 3), the first window's (17, 3.5) on its edge)."""
+    from adaptix.experiments import reproduce as rp
+    from adaptix.experiments.sweep import SweepResult, grid_points
+
+    calls = []
+
+    def fake_sweep(ctx, config, axes, *, duration_s, repeats=1, name=None, label=""):
+        calls.append((name, duration_s, [(a.values[0], a.values[-1], len(a.values)) for a in axes]))
+        pts = [{"point": p, "mean_cost": 0.25 + 0.01 * (p["stride_angle"] - 16.9) ** 2
+                + 0.05 * (p["touchdown_pressure"] - 3.35) ** 2, "invalid_blocks": 0} for p in grid_points(axes)]
+        return SweepResult(list(axes), pts)
+
+    monkeypatch.setattr(rp, "run_sweep", fake_sweep)
+    paper = rp.paper_conditions("uped")
+    scale = rp.SCALES["paper"]
+    coarse = fake_sweep(None, None, rp.condition_axes(scale, paper, 105), duration_s=30)
+    calls.clear()
+    assert (coarse.optimum["stride_angle"], coarse.optimum["touchdown_pressure"]) == (17.0, 3.5)
+    refined = rp.refined_sweep(None, RunConfig(), scale, paper, 0.0, 105.0, 100.0, coarse)
+    assert calls[0] == ("reproduce-paper-refine-slope+0_omega105_k100-0", 180.0, [(16.0, 18.0, 9), (3.0, 4.0, 5)])
+    assert (refined.optimum["stride_angle"], refined.optimum["touchdown_pressure"]) == (17.0, 3.25)
+    assert len(calls) == 1  # the best is inside the first window: no move
+
+    # a coarse optimum two cells off: the window moves onto its best edge cell, then stops inside
+    off = SweepResult(coarse.axes, [dict(p, mean_cost=0.25 + 0.01 * (p["point"]["stride_angle"] - 15) ** 2
+                                         + 0.05 * (p["point"]["touchdown_pressure"] - 3.5) ** 2) for p in coarse.points])
+    refined = rp.refined_sweep(None, RunConfig(), scale, paper, 0.0, 105.0, 100.0, off)
+    assert [c[2][0][:2] for c in calls[1:]] == [(14.0, 16.0), (15.0, 17.0), (16.0, 18.0)]
+    assert (refined.optimum["stride_angle"], refined.optimum["touchdown_pressure"]) == (17.0, 3.25)
