@@ -252,3 +252,17 @@ def test_stage5_searches_the_one_objectives_formula_on_its_reduced_grids(monkeyp
     assert all(config.plant_settings["slope_mode"] == "contact" for _, config in calls)
     assert all("-s" in name for name, _ in calls)
     assert identify.stage_tag(stage)[1] != identify.stage_tag(identify.STAGES[4])[1]
+
+
+def test_the_best_is_written_as_a_candidate_run_config_that_loads_back(tmp_path):
+    from adaptix.runs.config import load_config
+    from adaptix_uped.identify.cli import write_candidate
+
+    stage = identify.STAGES[5]
+    settings = candidate_settings(identify.theta_of(stage.start, stage.unknowns), stage.unknowns, stage.settings)
+    path = tmp_path / "c" / "best.toml"
+    write_candidate(path, {"name": "identify-x", "stage": 5, "objective": 8.975, "settings": settings})
+    assert path.read_text().startswith("# stage 5's best, identify-x: objective 8.975")
+    config = load_config(path)
+    assert (config.plant, config.gait, config.adapt) == ("uped", "trot", ["stride_angle", "touchdown_pressure"])
+    assert config.plant_settings == settings  # every float, string and nested table as it was

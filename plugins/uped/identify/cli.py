@@ -31,6 +31,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="counted simulated seconds per grid point")
     parser.add_argument("--report", action="store_true", help="print the best candidate in the store and stop")
     parser.add_argument("--out", type=Path, default=None, help="also write the report (Markdown) and best (JSON) here")
+    parser.add_argument("--candidate", type=Path, default=None, metavar="TOML",
+                        help="also write the best as a candidate run config, for "
+                        "`python -m adaptix_uped.identify.score` to score on the common grids")
     args = parser.parse_args(argv)
     if args.report and not Path(args.store).is_file():  # a report reads a store; it must not create one
         raise SystemExit(f"no run store at {args.store}")
@@ -67,3 +70,18 @@ def main(argv: list[str] | None = None) -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "identify.md").write_text(text + "\n")
         (args.out / "identify-best.json").write_text(json.dumps(best, indent=1) + "\n")
+    if args.candidate is not None:
+        write_candidate(args.candidate, best)
+
+
+def write_candidate(path: Path, best: dict) -> None:
+    """The run config of ``best`` (an identification's best candidate): the trot adapting Table 2's two
+    parameters on UPed with the candidate's plant settings, read back by ``load_config``."""
+    import tomli_w
+
+    header = (f"# stage {best.get('stage', 1)}'s best, {best['name']}: objective {best['objective']:.4g} on its "
+              "reduced grids\n# (python -m adaptix_uped.identify --report --candidate)\n")
+    config = {"plant": "uped", "gait": "trot", "adapt": ["stride_angle", "touchdown_pressure"],
+              "plant_settings": best["settings"]}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(header + tomli_w.dumps(config))
