@@ -40,7 +40,8 @@ def test_registered_through_the_entry_point_group_of_the_adaptix_distribution():
 
 def test_parameters_have_units_and_bounds(plant):
     specs = {s.name: s for s in plant.parameters()}
-    assert set(specs) == {"knee_stiffness", "knee_rest_angle", "step_height", "knee_stiffness_asymmetry"}
+    assert set(specs) == {"knee_stiffness", "knee_rest_angle", "step_height", "knee_stiffness_asymmetry",
+                          "knee_rest_angle_asymmetry"}
     assert specs["knee_rest_angle"].unit == "deg" and specs["knee_rest_angle"].si_per_unit == pytest.approx(math.pi / 180)
     assert specs["step_height"].unit == "cm" and specs["step_height"].si_per_unit == 0.01
     assert specs["knee_stiffness"].unit == "N m/rad"

@@ -9,7 +9,9 @@ tested alone:
 
 * stance pose: knee flexion kappa (``knee_rest_angle``) with the hip at -kappa/2 of it,
   which puts the foot straight below the HFE axis (equal 0.16 m segments); the front
-  knees point backward and the hind knees forward, as the robot stands;
+  knees point backward and the hind knees forward, as the robot stands; the flexion is
+  split between the front and the hind knees by ``knee_rest_angle_asymmetry``:
+  kappa (1 - b) front, kappa (1 + b) hind (b = 0, the default, is the symmetric stance);
 * swing: the knee flexes by a further Delta * sin(pi s) over the swing (s from 0 to 1),
   the hip by Delta/2, so the foot rises straight up by ``step_height`` at mid-swing:
   Delta = 2 acos(cos(kappa/2) - h/(2 l)) - kappa for segment length l;
@@ -34,15 +36,24 @@ from .settings import Solo12Settings
 FRONT = np.array([True, True, False, False])
 
 
-def stance_pose(knee_flexion_rad: float) -> np.ndarray:
+def stance_pose(knee_flexion_rad: float | np.ndarray) -> np.ndarray:
     """Joint angles (12, rad; leg order, HAA/HFE/KFE) with the feet straight below the HFE axes at
-    knee flexion kappa."""
+    knee flexion kappa (rad: one for every leg, or one per leg in leg order)."""
+    flexion = np.broadcast_to(np.asarray(knee_flexion_rad, dtype=float), (4,))
     pose = np.zeros(12)
     for leg in range(4):
         sign = 1.0 if FRONT[leg] else -1.0  # front knees point backward, hind knees forward
-        pose[3 * leg + 1] = sign * knee_flexion_rad / 2.0
-        pose[3 * leg + 2] = -sign * knee_flexion_rad
+        pose[3 * leg + 1] = sign * flexion[leg] / 2.0
+        pose[3 * leg + 2] = -sign * flexion[leg]
     return pose
+
+
+def knee_flexions_rad(values_si: Mapping[str, float]) -> np.ndarray:
+    """Each leg's stance knee flexion (4, rad; leg order): ``knee_rest_angle`` kappa split by
+    ``knee_rest_angle_asymmetry`` b, kappa (1 - b) front and kappa (1 + b) hind."""
+    kappa = float(values_si["knee_rest_angle"])
+    b = float(values_si.get("knee_rest_angle_asymmetry", 0.0))
+    return kappa * np.where(FRONT, 1.0 - b, 1.0 + b)
 
 
 def swing_knee_flexion_rad(knee_flexion_rad: float, step_height_m: float, segment_length_m: float) -> float:
@@ -87,8 +98,9 @@ def joint_targets(gait: Gait, values_si: Mapping[str, float], n: int, legs: LegL
     progress, length = swing_progress(swing, margin)
     inner = slice(margin, margin + n)
     sweep, sweep_velocity, swing = sweep[inner], sweep_velocity[inner], swing[inner]
-    kappa = float(values_si["knee_rest_angle"])
-    delta = swing_knee_flexion_rad(kappa, float(values_si["step_height"]), segment_length_m)
+    kappa = knee_flexions_rad(values_si)
+    step_height_m = float(values_si["step_height"])
+    delta = np.array([swing_knee_flexion_rad(float(k), step_height_m, segment_length_m) for k in kappa])
     bump = np.where(swing, np.sin(np.pi * progress), 0.0)
     bump_rate = np.where(swing, np.pi * np.cos(np.pi * progress) / (length * ts), 0.0)
     flexion = kappa + delta * bump

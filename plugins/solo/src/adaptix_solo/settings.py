@@ -130,4 +130,12 @@ def robot_parameters() -> list[ParameterSpec]:
             description="fore/hind split a of the knee stiffness: k (1 - a) on the front knees, k (1 + a) on "
             "the hind knees",
         ),
+        # multiplicative like the stiffness's split, so that neither pair's rest angle leaves (0.5, 1.5) x the
+        # declared one: an additive split could fold a front knee through the straight leg at a 5 deg rest angle
+        ParameterSpec(
+            name="knee_rest_angle_asymmetry", initial=0.0, lower=-0.5, upper=0.5, unit="1",
+            si_per_unit=1.0, step=0.03, saturation=25.0,
+            description="fore/hind split b of the knee rest angle kappa: kappa (1 - b) on the front knees, "
+            "kappa (1 + b) on the hind knees (0: symmetric)",
+        ),
     ]
