@@ -4,11 +4,13 @@
     python examples/solo_balance.py --seeds 0,1 --blocks 1 --omega 210
 
 For each gait, hip speed and seed: ``plant.reset(seed)``, one block to walk in, then
-``--blocks`` blocks of 5 strides, noiseless, at the initial parameters (the pace's and the
-bound's attitude gains are their declared initial values; "open loop" sets the gait
-setting attitude_feedback = false; the gallop's row turns it on with the pace's gains; the
-"duty factor" rows set the gait setting duty_factor, both pairs' feet down together for
-2 (duty - 0.5) of a stride, with the gains examples/solo_balance_search.py found for them).
+``--blocks`` blocks of 5 strides, noiseless, at the initial parameters (a row's gains are the
+gait's declared initial values unless it names others; "open loop" sets the gait setting
+attitude_feedback = false; the pace's default is its double support, duty factor 0.567, and its
+other rows set duty factor 0.5, the pace before that default; the gallop's row turns the PD on
+with those rows' gains; a duty factor above 0.5 puts both pairs' feet down together for
+2 (duty - 0.5) of a stride; the bound's duty-factor row has the gains
+examples/solo_balance_search.py found for it).
 The plant is Solo-12's default, the datasheet drive. A seed walks forward when every measured block is valid and its
 mean speed is >= 0.15 m/s (issue 21's target); the CoT (Eqs. 4-5, electrical-cot) is the
 median over the blocks of the seeds that walk forward (a block at a few cm/s divides by its
@@ -30,11 +32,10 @@ PACE_GAINS = {"roll_feedback_gain": 4.0, "roll_rate_feedback_gain": 200.0,
               "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0}
 ROLL_ONLY = {"roll_feedback_gain": 3.0, "roll_rate_feedback_gain": 80.0,
              "pitch_feedback_gain": 0.0, "pitch_rate_feedback_gain": 0.0}
-#: the pace with all four feet down for 0.067 of a stride twice a stride (duty factor 0.567), and the gains
-#: examples/solo_balance_search.py found for it at 105 deg/s
-PACE_DOUBLE_SUPPORT = {"duty_factor": 0.567}
-PACE_DOUBLE_SUPPORT_GAINS = {"roll_feedback_gain": 4.11, "roll_rate_feedback_gain": 182.2,
-                             "pitch_feedback_gain": 0.66, "pitch_rate_feedback_gain": 51.5}
+#: the pace without double support (duty factor 0.5), its setting before its default became the double support
+#: (duty factor 0.567: all four feet down for 0.067 of a stride twice a stride, with the gains
+#: examples/solo_balance_search.py found for it at 105 deg/s)
+PACE_SINGLE_SUPPORT = {"duty_factor": 0.5}
 #: the bound's gains chosen on the ideal drive (its default before the datasheet drive)
 BOUND_IDEAL_DRIVE = {"roll_feedback_gain": 0.0, "roll_rate_feedback_gain": 0.0,
                      "pitch_feedback_gain": 0.7, "pitch_rate_feedback_gain": 30.0}
@@ -46,12 +47,12 @@ DOUBLE_SUPPORT_GAINS = {"roll_feedback_gain": 3.9, "roll_rate_feedback_gain": 19
 #: (row label, gait, gait settings, parameter values in working units over the initial ones, plant settings)
 ROWS = (
     ("trot", "trot", {}, {}, {}),
-    ("pace open loop", "pace", {"attitude_feedback": False}, {}, {}),
-    ("pace roll PD (3 deg/deg, 80 ms)", "pace", {}, ROLL_ONLY, {}),
-    ("pace roll + pitch PD (its default)", "pace", {}, {}, {}),
-    ("pace roll + pitch PD, heading loop capped at 0.1", "pace", {}, {}, {"heading_max_fraction": 0.1}),
-    ("pace, duty factor 0.567, roll PD 4.11 deg/deg 182 ms, pitch PD 0.66 51.5 ms", "pace", PACE_DOUBLE_SUPPORT,
-     PACE_DOUBLE_SUPPORT_GAINS, {}),
+    ("pace open loop", "pace", {"attitude_feedback": False, **PACE_SINGLE_SUPPORT}, {}, {}),
+    ("pace roll PD (3 deg/deg, 80 ms)", "pace", PACE_SINGLE_SUPPORT, ROLL_ONLY, {}),
+    ("pace roll + pitch PD (4 deg/deg 200 ms, 3 deg/deg 60 ms)", "pace", PACE_SINGLE_SUPPORT, PACE_GAINS, {}),
+    ("pace roll + pitch PD, heading loop capped at 0.1", "pace", PACE_SINGLE_SUPPORT, PACE_GAINS,
+     {"heading_max_fraction": 0.1}),
+    ("pace, its default: duty factor 0.567, roll PD 4.11 deg/deg 182 ms, pitch PD 0.66 51.5 ms", "pace", {}, {}, {}),
     ("bound open loop", "bound", {"attitude_feedback": False}, {}, {}),
     ("bound pitch PD, the ideal drive's (0.7 deg/deg, 30 ms)", "bound", {}, BOUND_IDEAL_DRIVE, {}),
     ("bound roll + pitch PD (its default)", "bound", {}, {}, {}),

@@ -18,6 +18,19 @@ class BalancingSettings(HipSweepSettings):
     attitude_feedback: bool = Field(default=True, description=ATTITUDE_FEEDBACK_SETTING)
 
 
+class PaceSettings(BalancingSettings):
+    """The pace's settings: the balancing ones with double support by default.
+
+    Attributes:
+        duty_factor: 0.567: both pairs' feet down together for 2 (0.567 - 0.5) = 0.13 of each stride, in two
+            spells at the pairs' touchdowns (the landing pair takes the load before the other lifts off). On
+            Solo-12's datasheet drive, with the pace's gains, forward in 10 of 10 seeds at 105 and at 210 deg/s
+            (at 1.45 and 1.43 times the trot's CoT); at 0.5 in 3 of 10 at 105 deg/s (docs/solo12.md).
+    """
+
+    duty_factor: float = Field(default=0.567, ge=0.2, le=0.8)
+
+
 class TwoBeatGait(HipSweepGait):
     """Two pairs of legs in antiphase; subclasses name the pair that touches down first."""
 
@@ -65,9 +78,11 @@ class PaceGait(TwoBeatGait):
     """
 
     first_pair = ("front_left", "hind_left")
-    Settings = BalancingSettings
-    #: roll and pitch PD (deg/deg, ms): on Solo-12 the roll PD cuts the trunk's roll at 105 deg/s from +-14
-    #: to +-4 deg, the pitch PD then turns walking in place into walking forward (docs/solo12.md)
-    initial_attitude_gains = {"roll_feedback_gain": 4.0, "roll_rate_feedback_gain": 200.0,
-                              "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0}
+    Settings = PaceSettings
+    #: roll and pitch PD (deg/deg, ms) for the double support of PaceSettings, from a seeded CMA-ES at 105 deg/s
+    #: on Solo-12's datasheet drive (examples/solo_balance_search.py); the roll PD keeps the trunk level over
+    #: the swinging side, the pitch PD turns walking in place into walking forward (docs/solo12.md). The pace's
+    #: gains at duty 0.5 were 4 deg/deg, 200 ms and 3 deg/deg, 60 ms
+    initial_attitude_gains = {"roll_feedback_gain": 4.11, "roll_rate_feedback_gain": 182.2,
+                              "pitch_feedback_gain": 0.66, "pitch_rate_feedback_gain": 51.5}
     planar_equivalent = "trot"

@@ -56,8 +56,9 @@ def test_the_gains_are_declared_with_units():
             assert specs[name].description
     assert all(p.initial == 0.0 for p in gaits[0].parameters() if p.name in ATTITUDE_GAINS)
     pace = PaceGait().attitude_feedback(_values(PaceGait()))
-    assert (pace.roll_gain, pace.pitch_gain) == (4.0, 3.0)
-    assert (pace.roll_rate_gain, pace.pitch_rate_gain) == pytest.approx((0.2, 0.06))  # ms in the working unit
+    assert (pace.roll_gain, pace.pitch_gain) == (4.11, 0.66)
+    assert (pace.roll_rate_gain, pace.pitch_rate_gain) == pytest.approx((0.1822, 0.0515))  # ms in the working unit
+    assert PaceGait().duty_factor == 0.567 and BoundGait().duty_factor == 0.5  # the pace's double support
     bound = BoundGait().attitude_feedback(_values(BoundGait()))
     assert (bound.roll_gain, bound.pitch_gain) == (0.38, 0.28)
     assert (bound.roll_rate_gain, bound.pitch_rate_gain) == pytest.approx((0.0035, 0.0563))

@@ -105,7 +105,7 @@ def test_stride_angle_spec_and_registration():
 
 @pytest.mark.parametrize("cls, same, opposite", [(BoundGait, (0, 1), (0, 2)), (PaceGait, (0, 2), (0, 1))])
 def test_other_two_beat_gaits_pair_legs(cls, same, opposite):
-    _, q = sampled(cls())
+    _, q = sampled(cls({"duty_factor": 0.5}))  # the pace's default double support (0.567) is not antisymmetric
     np.testing.assert_allclose(q[:, same[0]], q[:, same[1]], atol=1e-12)
     np.testing.assert_allclose(q[:, opposite[0]], -q[:, opposite[1]], atol=1e-9)
 

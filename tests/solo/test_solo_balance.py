@@ -35,7 +35,7 @@ def _pace_velocity(values_si):
     # drive, the default since, the open-loop pace of seed 0 walks forward at 0.12 m/s)
     plant = Solo12Plant({"cost_noise_std": 0.0, "min_forward_velocity_m_s": None, "ideal_drive": True})
     plant.reset(0)
-    gait = PaceGait({"hip_angular_velocity_deg_s": 210.0})
+    gait = PaceGait({"hip_angular_velocity_deg_s": 210.0, "duty_factor": 0.5})  # the pace before its double support
     record = plant.run_block(gait, values_si, 5)
     assert record.valid
     return record.mean_forward_velocity_m_s
@@ -44,6 +44,8 @@ def _pace_velocity(values_si):
 def test_pace_at_210_deg_s_walks_forward_with_its_attitude_feedback():
     plant = Solo12Plant()
     values = {p.name: p.initial * p.si_per_unit for p in plant.parameters() + PaceGait().parameters()}
+    values.update(roll_feedback_gain=4.0, roll_rate_feedback_gain=0.2, pitch_feedback_gain=3.0,
+                  pitch_rate_feedback_gain=0.06)  # its gains then (SI)
     open_loop = dict(values, roll_feedback_gain=0.0, roll_rate_feedback_gain=0.0, pitch_feedback_gain=0.0,
                      pitch_rate_feedback_gain=0.0)
     balanced = _pace_velocity(values)
@@ -86,9 +88,8 @@ def test_bound_at_105_deg_s_walks_forward_with_double_support():
 
 
 def test_pace_at_105_deg_s_walks_forward_with_double_support():
-    # docs/solo12.md: duty factor 0.567 and these gains walk forward in 10 of 10 seeds at 105 deg/s
-    gains = {"roll_feedback_gain": 4.11, "roll_rate_feedback_gain": 182.2, "pitch_feedback_gain": 0.66,
-             "pitch_rate_feedback_gain": 51.5}
-    double_support = _datasheet_drive_velocity(105.0, {"duty_factor": 0.567}, gains, PaceGait)
+    # docs/solo12.md: the pace's default, duty factor 0.567 and its gains, walks forward in 10 of 10 seeds at
+    # 105 deg/s
+    double_support = _datasheet_drive_velocity(105.0, {}, {}, PaceGait)
     assert double_support > 0.15  # measured 0.20 m/s
-    assert _datasheet_drive_velocity(105.0, {}, gains, PaceGait) < double_support - 0.05  # duty 0.5: 0.10 m/s
+    assert _datasheet_drive_velocity(105.0, {"duty_factor": 0.5}, {}, PaceGait) < double_support - 0.05  # 0.10 m/s

@@ -118,7 +118,7 @@ def test_a_fall_is_an_invalid_block():
 
 @pytest.mark.parametrize("gait_class, together", [(TrotGait, (0, 3)), (PaceGait, (0, 2)), (BoundGait, (0, 1))])
 def test_each_gait_swings_its_own_pairs_of_legs(plant, gait_class, together):
-    gait = gait_class()
+    gait = gait_class({"duty_factor": 0.5})  # the pace's default (0.567) has all four feet down at times
     values = initial_values(plant, gait)
     targets, _, swing, _, _ = plant.joint_targets(gait, values, 1000)
     knee_flexion = np.abs(targets[:, 2::3])
