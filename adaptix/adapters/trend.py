@@ -22,16 +22,17 @@ settling, the change detector) is kept. Added, in the order one iteration runs t
   (b mean p^2)`` is the same kind of statistic for the centre's path: small while a slope
   holds the centre about a fixed point (each step partly undoes the last), larger while it
   keeps moving one way (for independent steps, as on a flat cost, V is about chi-square with
-  N degrees of freedom: mean N, standard deviation sqrt(2 N)). During a watch,
-  ``V > N + velocity_threshold sqrt(2 N)`` starts *drift mode* for
-  ``watch_iterations``; so does an alarm of the change detector that it takes as a changed
-  plant (a jump). Once on, drift mode is renewed by ``V > velocity_renew N`` (hysteresis:
-  under the suite's drifts V hovers about N, and a lapse costs the drift's lag) and by a
-  significant trend test. A descent ends in a few iterations and its watch runs out; a
-  drift keeps renewing it. The start's threshold is one standard deviation above the mean,
-  not a small false-alarm rate: a flat cost still starts drift mode in about 4 runs of 10
-  (docs/adapters.md), and a threshold that would not (3 standard deviations) lets the
-  suite's drifts start it too late.
+  N degrees of freedom: mean N, standard deviation sqrt(2 N)). ``V > N + velocity_threshold
+  sqrt(2 N)`` starts *drift mode* for ``watch_iterations``, but only within ``watch_iterations``
+  of a *strong* trend test, ``T > N + drift_threshold sqrt(2 N)``, or of an alarm of the change
+  detector that it takes as a changed plant (a jump). Once on, drift mode is renewed by
+  ``V > velocity_renew N`` (hysteresis: under the suite's drifts V hovers about N, and a lapse
+  costs the drift's lag) and by a significant trend test. The two statistics are nearly one
+  (each step is the radius times the clipped u_i), so the velocity test alone cannot keep the
+  trend test's false alarms out: with the start gated by a trend test at 3 standard deviations
+  (the third version) a cost that does not depend on the parameters started drift mode in 4
+  runs of 10, with 6 standard deviations in 4 runs of 100 (docs/adapters.md). The price: a
+  slow drift, whose gradient the centre's steps keep small, is found later (mostly by a jump).
 * **in drift mode**: the trust radii are kept in ``[drift_radius_min, drift_radius_max]``
   (Rprop and settling, built for an optimum that stands still, would shrink them under the
   drift's sign flips, and the lag would grow); the centre is advanced each iteration by
@@ -45,6 +46,14 @@ settling, the change detector) is kept. Added, in the order one iteration runs t
 * **clip**: ``z_max`` = 1.5 (``tracking-spsa``: 2.5), a Huber-like bound on how far one
   pair of blocks can move the centre, so that one outlier block (a stumble) moves it
   at most 1.5 radii.
+* **robust scale and level** (``outlier_bound`` = k = 2.5): after ``warmup``, d^2 enters the
+  scale's average winsorised at (k s)^2, so one outlier block widens s at most
+  sqrt(1 + scale_rate (k^2 - 1)) = 1.23-fold (unclipped, one stumble of 20 noise scales widened
+  it 6-fold and froze the steps for tens of iterations: z = d / s small); and a pair whose
+  blocks differ by more than k s is judged, by the change detector, the acceptance test and
+  settling, at its lower block plus k s / 2 (the higher one is taken for the outlier: a stumble
+  raises the cost), so that one block does not read as a changed plant. A changed plant
+  raises both blocks of a pair and is still seen.
 
 Every quantity is in units of the difference scale s or of the unit box, so an affine
 change of the cost (a x cost + b, a > 0) or of the parameters' units changes no proposal.
@@ -92,6 +101,11 @@ class TrendOptions(TrackingOptions):
     drift_quiet: int = Field(default=3, ge=0, description="iterations without progress before drift_perturbation")
     return_memory: int = Field(default=200, ge=0, description="iterations after a significant trend test in which "
                                "an alarm never sends the centre back")
+    drift_threshold: float = Field(default=6.0, gt=0, description="drift mode may start only within "
+                                   "watch_iterations of a trend test above N + this x sqrt(2 N), or of a jump")
+    outlier_bound: float = Field(default=2.5, ge=0, description="after warmup, a difference enters the scale "
+                                 "clipped to this many scales, and a pair that differs by more is judged by "
+                                 "its lower block plus this many half scales (0: off)")
 
     @model_validator(mode="after")
     def _drift_ordered(self) -> TrendOptions:
@@ -113,6 +127,7 @@ class TrendSPSA(TrackingSPSA):
         self._path2 = 0.0  # exponential average of the mean squared step
         self._velocity = [0.0] * n  # exponential average of the steps, fed forward in drift mode
         self._watch_left = 0  # iterations left of the watch
+        self._start_left = 0  # iterations left in which the velocity test may start drift mode
         self._drift_left = 0  # iterations left of drift mode
         self._since_trend = 1 << 30  # iterations since the last significant trend test
         self.trends = 0  # watches started (one renewed before it ran out counts once)
@@ -181,15 +196,29 @@ class TrendSPSA(TrackingSPSA):
         self._iterations += 1
         if self._watch_left:
             self._watch_left -= 1
+        if self._start_left:
+            self._start_left -= 1
         if self._drift_left:
             self._drift_left -= 1
         self._since_trend += 1
-        rate = o.scale_rate
-        self._scale2 = d * d if self._scale2 is None else (1 - rate) * self._scale2 + rate * d * d
+        rate, bound = o.scale_rate, o.outlier_bound
+        d2 = d * d
+        if self._scale2 is None:
+            self._scale2 = d2
+        else:
+            if bound and self._iterations > o.warmup and d2 > bound * bound * self._scale2:
+                # winsorised: one outlier block (a stumble) widens the scale at most (1 + rate (bound^2 - 1))-fold
+                d2 = bound * bound * self._scale2
+            self._scale2 = (1 - rate) * self._scale2 + rate * d2
         if not self._scale2 > 0:
             return  # no difference seen yet: nothing to learn from
         scale = math.sqrt(self._scale2)
-        mean = (told + cost) / 2
+        if bound and (d if d > 0 else -d) > bound * scale:
+            # the two blocks disagree beyond the noise: the higher one is taken for an outlier and
+            # winsorised, so that one block does not trip the change detector or the acceptance test
+            mean = (cost if d > 0 else told) + bound * scale / 2
+        else:
+            mean = (told + cost) / 2
         self._settled += 1
         if self._rejected(mean, scale):  # tracking-spsa's acceptance test undid the long last step
             return
@@ -247,8 +276,11 @@ class TrendSPSA(TrackingSPSA):
             return  # the detector moved the centre or widened the radii: no test on this step
         n = len(slope)
         # with no slope each average has variance r / (2 - r) E[u_i^2]: T is about chi-square, N dof
-        if (self._iterations > o.warmup and self._slope2 > 0
-                and slope_total * (2 - r) / (r * self._slope2) > n + o.trend_threshold * math.sqrt(2 * n)):
+        trend = slope_total * (2 - r) / (r * self._slope2) if self._iterations > o.warmup and self._slope2 > 0 else 0
+        if trend > n + o.drift_threshold * math.sqrt(2 * n):
+            # strong enough that a cost which does not depend on the parameters rarely gets here in a run
+            self._start_left = o.watch_iterations
+        if trend > n + o.trend_threshold * math.sqrt(2 * n):
             self._since_trend = 0
             if not self._watch_left:
                 self.trends += 1
@@ -259,7 +291,8 @@ class TrendSPSA(TrackingSPSA):
             velocity_bound = o.velocity_renew * n
         else:
             velocity_bound = n + o.velocity_threshold * math.sqrt(2 * n)
-        if self._watch_left and self._path2 > 0 and path_total * (2 - b) / (b * self._path2) > velocity_bound:
+        if (self._watch_left and (self._drift_left or self._start_left) and self._path2 > 0
+                and path_total * (2 - b) / (b * self._path2) > velocity_bound):
             self._watch_left = o.watch_iterations
             self._start_drift()
         self._path2 += b * (step2 / n - self._path2)
@@ -271,17 +304,16 @@ class TrendSPSA(TrackingSPSA):
         jumps = self.jumps
         super()._watch(level, scale)
         if self.jumps != jumps:
-            # a changed plant may keep changing: watch it, in drift mode
+            # a changed plant may keep changing: watch it; the velocity test may start drift mode
             if not self._watch_left:
                 self.trends += 1
-            self._watch_left = self.options.watch_iterations
-            self._start_drift()
+            self._watch_left = self._start_left = self.options.watch_iterations
 
     def _state(self) -> dict[str, Any]:
         return {**super()._state(), "slope": list(self._slope), "slope2": self._slope2, "path": list(self._path),
                 "path2": self._path2, "velocity": list(self._velocity), "watch_left": self._watch_left,
-                "drift_left": self._drift_left, "since_trend": self._since_trend, "trends": self.trends,
-                "drifts": self.drifts}
+                "drift_left": self._drift_left, "start_left": self._start_left, "since_trend": self._since_trend,
+                "trends": self.trends, "drifts": self.drifts}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
         super()._load_state(state)
@@ -292,6 +324,7 @@ class TrendSPSA(TrackingSPSA):
         self._velocity = [float(v) for v in state["velocity"]]
         self._watch_left = int(state["watch_left"])
         self._drift_left = int(state["drift_left"])
+        self._start_left = int(state["start_left"])
         self._since_trend = int(state["since_trend"])
         self.trends = int(state["trends"])
         self.drifts = int(state["drifts"])

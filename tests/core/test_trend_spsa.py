@@ -1,4 +1,5 @@
-"""trend-spsa: drift mode under a drifting optimum and not on pure noise, the probe floor per
+"""trend-spsa: drift mode under a drifting optimum and not on pure noise (a flat cost starts it in
+under 5 % of runs), outlier blocks kept out of the scale and the change detector, the probe floor per
 dimension and a valley-8 run that reaches 5 %, invariance to the cost's units, resume and
 pickling mid-iteration and in drift mode, bounds in 8 parameters (seeded runs on the
 landscape plants: numbers, not timing)."""
@@ -12,7 +13,7 @@ import pytest
 import adaptix
 from adaptix.adapters.trend import TrendSPSA
 from adaptix.landscape import LandscapePlant
-from adaptix.landscape_suite import SUITE_OPTIMA, DriftingLandscapePlant, Valley8Plant, ValleyPlant
+from adaptix.landscape_suite import SUITE_OPTIMA, DriftingLandscapePlant, OutlierLandscapePlant, Valley8Plant, ValleyPlant
 from adaptix.parameters import ParameterSpace
 
 
@@ -48,22 +49,23 @@ def make(plant, seed=3, **options):
 
 def test_a_drifting_optimum_starts_drift_mode_that_keeps_the_centre_up_with_it():
     optimum = SUITE_OPTIMA["landscape-drift"]
-    tails, plain_tails = [], []
+    tails, plain_tails, drifts = [], [], []
     for seed in range(8):
         a, costs = on_plant("trend-spsa", DriftingLandscapePlant(), 300, seed)
-        assert a.drifts >= 1  # the centre kept moving one way: drift mode, in every run
+        drifts.append(a.drifts)
         tails.append(costs[-100:].mean() / optimum - 1)
         _, plain = on_plant("tracking-spsa", DriftingLandscapePlant(), 300, seed)
         plain_tails.append(plain[-100:].mean() / optimum - 1)
-    # over the last 100 blocks 1.0 % above the moving optimum on average (tracking-spsa: 3.5 %), no run above 2 %
-    assert np.mean(tails) < 0.0125 and max(tails) < 0.02
+    assert sum(d >= 1 for d in drifts) >= 7  # drift mode in 7 runs of 8 (seed 1 never finds it)
+    # over the last 100 blocks 1.2 % above the moving optimum on average (tracking-spsa: 3.5 %), no run above 3 %
+    assert np.mean(tails) < 0.0135 and max(tails) < 0.03
     assert np.mean(tails) < np.mean(plain_tails) - 0.02
 
 
 def test_in_drift_mode_the_radii_are_kept_between_their_bounds():
     plant = DriftingLandscapePlant()
-    plant.reset(5)
-    a = make(plant, seed=5)
+    plant.reset(6)
+    a = make(plant, seed=6)
     drifting = 0
     for b in range(300):
         v = a.ask()
@@ -74,7 +76,7 @@ def test_in_drift_mode_the_radii_are_kept_between_their_bounds():
             assert all(a.options.drift_radius_min <= r <= a.options.drift_radius_max for r in a._rho)
             if a._settled >= a.options.drift_quiet:  # the level has stopped falling: wide probes
                 assert a._probe_floor() == a.options.drift_perturbation
-    assert drifting > 60  # of 150 iterations
+    assert drifting > 60  # of 150 iterations (67: drift mode from block 166 on)
 
 
 def test_drift_mode_is_the_rule_under_a_drift_and_the_exception_where_the_optimum_stands_still():
@@ -90,14 +92,76 @@ def test_drift_mode_is_the_rule_under_a_drift_and_the_exception_where_the_optimu
 
     drifting = [share_in_drift_mode(DriftingLandscapePlant(), seed) for seed in range(8)]
     still = [share_in_drift_mode(LandscapePlant(), seed) for seed in range(8)]
-    assert min(drifting) == 1.0  # every drifting run, all of its last 100 blocks
-    # standing still: 7 of 8 runs never in drift mode over their last 100 blocks; in the other one (seed 5)
-    # a false drift mode sustains itself (renewed at 0.85 N, below the mean N of independent steps)
-    assert sum(share == 0.0 for share in still) >= 7
+    # found late (on for 56 % of the last 100 blocks on average), but in 7 runs of 8, and once on it stays
+    assert sum(share > 0.2 for share in drifting) >= 7 and np.mean(drifting) > 0.5
+    assert max(still) == 0.0  # standing still: never in drift mode over the last 100 blocks
     # hysteresis: renewed only by the trend test (never by the velocity test), drift mode lapses under the
-    # drift (on for 76 % of the last 100 blocks on average over these seeds, in 2 runs for under 60 %)
+    # drift (on for 45 % of the last 100 blocks on average over these seeds)
     lapsing = [share_in_drift_mode(DriftingLandscapePlant(), seed, velocity_renew=100.0) for seed in range(8)]
-    assert np.mean(lapsing) < 0.85 and min(lapsing) < 0.6
+    assert np.mean(lapsing) < np.mean(drifting) - 0.05
+
+
+class FlatPlant(LandscapePlant):
+    """A cost that does not depend on the parameters: 0.25 plus the landscape's noise."""
+
+    def working_cost(self, working, block):
+        return 0.25
+
+
+def test_a_flat_cost_starts_no_drift_mode_in_95_percent_of_runs():
+    started = 0
+    for seed in range(200):
+        plant = FlatPlant()
+        plant.reset(seed)
+        a = make(plant, seed=seed)
+        for b in range(300):
+            a.ask()
+            a.tell(0.25 + plant.measurement_noise())
+        started += a.drifts > 0
+    # 8 of 200 (the third version, drift mode started by a trend test at 3 standard deviations: 38 %)
+    assert started <= 10
+
+
+def test_one_outlier_block_neither_widens_the_scale_nor_trips_the_detector():
+    def settled(**options):
+        plant = LandscapePlant()
+        plant.reset(3)
+        a = make(plant, seed=3, **options)
+        for b in range(150):
+            v = a.ask()
+            a.tell(plant.working_cost(v, b) + plant.measurement_noise())
+        return a, plant
+
+    for bound in (2.5, 0.0):
+        a, plant = settled(outlier_bound=bound)
+        scale, events = a._scale2 ** 0.5, a.returns + a.jumps
+        a.tell(plant.working_cost(a.ask(), 150) + 0.1)  # a stumble: 20 noise scales on one block
+        a.tell(plant.working_cost(a.ask(), 151) + plant.measurement_noise())
+        widened = a._scale2 ** 0.5 / scale
+        if bound:
+            assert widened <= (1 + 0.1 * (bound ** 2 - 1)) ** 0.5 + 1e-12  # winsorised: at most 1.23-fold
+            assert a.returns + a.jumps == events  # judged at the lower block: no alarm
+        else:
+            assert widened > 4  # unclipped: d^2 of the stumble dominates the average of d^2
+
+
+def test_the_robust_scale_lowers_the_regret_under_heavy_tails_and_outliers():
+    def regret(seed, **options):
+        plant = OutlierLandscapePlant()
+        plant.reset(seed)
+        a = make(plant, seed=seed, **options)
+        total = 0.0
+        for b in range(300):
+            v = a.ask()
+            f = plant.working_cost(v, b)
+            total += f - SUITE_OPTIMA["landscape-outliers"]
+            a.tell(f + plant.measurement_noise())
+        return total
+
+    robust = np.array([regret(seed) for seed in range(10)])
+    plain = np.array([regret(seed, outlier_bound=0.0) for seed in range(10)])
+    # median 1.44 against 1.54, lower in 8 runs of 10
+    assert np.median(robust) < np.median(plain) and np.sum(robust < plain) >= 7
 
 
 def test_probe_floor_grows_with_the_number_of_parameters():
@@ -126,14 +190,14 @@ def test_invariant_to_an_affine_change_of_the_cost(plant):
                 assert c[name] == pytest.approx(p[name], rel=1e-9, abs=1e-9)
 
 
-@pytest.mark.parametrize("cut", [150, 151])
+@pytest.mark.parametrize("cut", [200, 201])
 def test_resumes_bit_for_bit_through_json_and_pickle(cut):
     plant = DriftingLandscapePlant()
-    whole = make(plant, seed=6)
-    drive(whole, plant, cut)  # 151: stopped between the two blocks of an iteration; both in drift mode
+    whole = make(plant, seed=0)
+    drive(whole, plant, cut)  # 201: stopped between the two blocks of an iteration; both in drift mode
     assert whole._drift_left > 0
     state = json.loads(json.dumps(whole.state_dict()))
-    resumed = make(plant, seed=6)
+    resumed = make(plant, seed=0)
     resumed.load_state_dict(state)
     pickled = pickle.loads(pickle.dumps(whole))
     rest = [drive(x, plant, 120, seed=9, start=cut)[0] for x in (whole, resumed, pickled)]
@@ -157,6 +221,7 @@ def test_defaults_and_bad_options():
     a = make(DriftingLandscapePlant())
     assert a.options.velocity_renew == 0.85
     assert a.options.z_max == 1.5 and a.options.watch_iterations == 40 and a.options.velocity_threshold == 1.0
+    assert a.options.drift_threshold == 6.0 and a.options.outlier_bound == 2.5
     with pytest.raises(ValueError):
         make(DriftingLandscapePlant(), trend_rate=1.0)
     with pytest.raises(ValueError):
