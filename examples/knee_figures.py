@@ -1,5 +1,7 @@
-"""The Monte Carlo tables and figures of docs/knee.md, from a run store.
+"""The Monte Carlo tables and figures of docs/knee.md, from a run store or from the committed CSVs.
 
+    python examples/knee_figures.py                    # section 6's Solo-12 convergence tables, from docs/knee/
+    python examples/knee_figures.py --export docs/knee/solo-knee-windows.csv adaptix-runs/knee/solo-knee.db 4 5 6
     python examples/knee_figures.py knee.db 2 3 4      # experiment ids (``adaptix runs`` lists them)
     python examples/knee_figures.py --minimum 2.77 solo-knee.db 2 3 4   # another robot's sweep minimum
     python examples/knee_figures.py --steady --figure docs/images/solo12-knee-mc.png knee.db 1 3 5
@@ -12,15 +14,32 @@ over runs of each run's last-100-block CoT, the paired difference to the referen
 standard error, the blocks each run needs to come within 5% of its own final level, and the
 convergence check (the change of the runs' mean last-100-block CoT over the last 200 blocks).
 ``--figure`` draws the runs' mean CoT and the knee parameters against the block.
+
+Without a store it prints section 6's convergence tables of the Solo-12 knee study (issue 21.4) from
+the CSVs committed under docs/knee/: ``solo-knee-windows.csv`` (every run's 50-block means of the CoT
+and of the parameters, written from the run store by ``--export``) and ``solo-knee-offline-4.csv``
+(examples/solo_knee_offline.py's search, whose confirmed best point the runs are measured against).
+docs/knee.md gives the commands that rebuild the store those CSVs come from.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
+from adaptix.experiments.stats import mean_ci95
+from adaptix.runs.loop import told_rows
 from adaptix.runs.store import RunStore
+
+KNEE_DIR = Path(__file__).resolve().parents[1] / "docs" / "knee"
+#: Solo-12's parameters the knee study adapts (4, then the fore/hind splits); the windows CSV has a column each
+SOLO_PARAMETERS = ("stride_angle", "step_height", "knee_stiffness", "knee_rest_angle", "knee_stiffness_asymmetry",
+                   "knee_rest_angle_asymmetry")
+WINDOW = 50  # blocks per row of the windows CSV; two of them make the convergence check's 100-block means
 
 #: the knee sweep's minimum at (15 deg, 3e5 Pa): 50 N m/rad, rest 0 deg (docs/knee.md, section 1)
 SWEEP_MINIMUM = 0.157
@@ -153,18 +172,119 @@ def figure(store: RunStore, experiment_ids: list[int], path: str, minimum: float
     fig.savefig(path, dpi=110)
 
 
+def export_windows(store: RunStore, experiment_ids: list[int], path: Path) -> None:
+    """Every finished run's WINDOW-block means (told and noiseless CoT, parameter values) as CSV rows."""
+    rows = []
+    for exp_id in experiment_ids:
+        experiment = store.experiment(exp_id)
+        config = experiment["config"]["run"]
+        for key, result in store.results(exp_id).items():
+            if result["aborted"]:
+                continue
+            told = told_rows(store.block_rows(exp_id, key))
+            # a compare's unit key names its adapter, a Monte Carlo's is one adapter's
+            adapter = key.split("/")[0].removeprefix("adapter=") if key.startswith("adapter=") else config["adapter"]
+            run = int(key.rsplit("run=", 1)[1])
+            for first in range(0, len(told) - WINDOW + 1, WINDOW):
+                window = told[first:first + WINDOW]
+                row = {"experiment": experiment["name"], "adapter": adapter, "parameters": len(config["adapt"]),
+                       "run": run, "first_block": first + 1, "last_block": first + WINDOW,
+                       "cot": np.mean([r.told_cost for r in window]),
+                       "noiseless_cot": np.mean([r.noiseless_cost for r in window])}
+                row.update({name: (np.mean([r.values[name] for r in window]) if name in window[0].values else "")
+                            for name in SOLO_PARAMETERS})
+                rows.append(row)
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()} for row in rows)
+
+
+def offline_best(path: Path) -> dict[str, str]:
+    """The confirmed best point of examples/solo_knee_offline.py's search (its CSV's ``best`` row)."""
+    with open(path) as f:
+        return next(row for row in csv.DictReader(f) if row["generation"] == "best")
+
+
+def solo_tables(windows_csv: Path, offline_csv: Path) -> str:
+    """Section 6's convergence table per (experiment, adapter) and the paired 4- vs 5-parameter differences."""
+    best = offline_best(offline_csv)
+    optimum = float(best["mean_cost"])
+    runs: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    with open(windows_csv) as f:
+        for row in csv.DictReader(f):
+            runs[(row["experiment"], row["adapter"], int(row["parameters"]))][int(row["run"])].append(row)
+
+    def tail(rows: list[dict], blocks: int, end: int | None = None, column: str = "noiseless_cot") -> float:
+        """The mean of ``column`` over the ``blocks`` blocks that end ``end`` blocks into the run (default: last)."""
+        end = int(rows[-1]["last_block"]) if end is None else end
+        return float(np.mean([float(r[column]) for r in rows
+                              if end - blocks < int(r["first_block"]) and int(r["last_block"]) <= end]))
+
+    lines = [f"Offline best (examples/solo_knee_offline.py, confirmed over its grounds): CoT {optimum:.4f} at "
+             + ", ".join(f"{n} {float(best[n]):.4g}" for n in SOLO_PARAMETERS if n in best), "",
+             "| experiment | adapter | parameters | runs x blocks | last-100-block CoT (mean +- std over runs) "
+             "| change of the runs' mean last-100 CoT over the last 200 blocks | excess over the offline best "
+             "| runs within 5% of it | parameters, last 100 blocks (mean over runs) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    last: dict[tuple, dict[int, float]] = {}
+    for group, by_run in runs.items():
+        blocks = min(int(rows[-1]["last_block"]) for rows in by_run.values())
+        final = {run: tail(rows, 100, blocks) for run, rows in by_run.items()}
+        last[group] = final
+        x = np.array(list(final.values()))
+        before = np.mean([tail(rows, 100, blocks - 200) for rows in by_run.values()])
+        shown = ", ".join(f"{n} {np.mean([tail(rows, 100, blocks, n) for rows in by_run.values()]):.3g}"
+                          for n in SOLO_PARAMETERS if next(iter(by_run.values()))[0][n] != "")
+        lines.append(f"| {group[0]} | {group[1]} | {group[2]} | {len(x)} x {blocks} "
+                     f"| {x.mean():.3f} +- {(x.std(ddof=1) if x.size > 1 else 0):.3f} "
+                     f"| {100 * (x.mean() / before - 1):+.1f}% | {100 * (x.mean() / optimum - 1):+.1f}% "
+                     f"| {int(np.sum(x <= 1.05 * optimum))}/{x.size} | {shown} |")
+    pairs = [(a, b) for a in last for b in last if a[1] == b[1] and a[2] == 4 and b[2] == 5]
+    if pairs:
+        lines += ["", "| adapter | 5 parameters minus 4, last-100-block CoT, paired over runs (mean, 95% t interval) "
+                  "| runs | 5 lower in |", "|---|---|---|---|"]
+        for a, b in pairs:
+            common = sorted(set(last[a]) & set(last[b]))
+            d = np.array([last[b][k] - last[a][k] for k in common])
+            mean, half = mean_ci95(d)
+            lines.append(f"| {a[1]} | {mean:+.3f} ({mean - half:+.3f} to {mean + half:+.3f}) "
+                         f"| {len(common)} (runs {', '.join(map(str, common))}) | {int(np.sum(d < 0))}/{d.size} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description="The Monte Carlo tables and figures of docs/knee.md, from a run store.")
-    parser.add_argument("store")
-    parser.add_argument("experiments", nargs="+", type=int, help="experiment ids; the first is the reference")
+    parser = argparse.ArgumentParser(description="The Monte Carlo tables and figures of docs/knee.md, from a run store "
+                                     "or (no store given) section 6's Solo-12 tables from the CSVs in docs/knee/.")
+    parser.add_argument("store", nargs="?", help="a run store; none: the committed CSVs of docs/knee/")
+    parser.add_argument("experiments", nargs="*", help="experiment ids or names (a name: its newest experiment); "
+                        "the first is the reference")
     parser.add_argument("--minimum", type=float, default=None,
                         help=f"the sweep minimum the tables measure against (default: UPed's {SWEEP_MINIMUM}; "
                         "with --steady none)")
     parser.add_argument("--steady", action="store_true", help="the steady-state table (docs/knee.md section 6)")
     parser.add_argument("--figure", help="also draw the mean CoT and the knee parameters against the block (PNG)")
+    parser.add_argument("--export", type=Path, help="write the experiments' runs as the windows CSV here, then print "
+                        "section 6's Solo-12 tables from it")
     args = parser.parse_args()
+    if args.store is None:
+        windows = KNEE_DIR / "solo-knee-windows.csv"
+        if not windows.is_file():
+            parser.error(f"no {windows}: rebuild the store with docs/knee.md's commands, then --export")
+        print(solo_tables(windows, KNEE_DIR / "solo-knee-offline-4.csv"))
+        raise SystemExit(0)
+    if not args.experiments:
+        parser.error("give the store's experiment ids (adaptix runs --store STORE lists them)")
     with RunStore(args.store) as store:
-        if args.steady:
+        newest = {e["name"]: e["id"] for e in store.list_experiments()}  # oldest first: the newest id wins
+        try:
+            args.experiments = [int(e) if e.isdigit() else newest[e] for e in args.experiments]
+        except KeyError as missing:
+            parser.error(f"no experiment named {missing} in {args.store}")
+        if args.export:
+            export_windows(store, args.experiments, args.export)
+            print(solo_tables(args.export, args.export.parent / "solo-knee-offline-4.csv"))
+        elif args.steady:
             print(steady_table(store, args.experiments, args.minimum))
         else:
             print(table(store, args.experiments, SWEEP_MINIMUM if args.minimum is None else args.minimum))
