@@ -211,6 +211,11 @@ class Gait(ABC):
     planar_equivalent: str | None = None
     #: The parameters adapted when a run config gives no ``adapt`` list (None: all of them).
     default_adapted: tuple[str, ...] | None = None
+    #: Per plant (its registered name), overrides of its parameter specs (working units; the fields of
+    #: adaptix.runs.config's ParameterOverride) that keep this gait in the region it walks in, e.g.
+    #: ``{"solo12": {"knee_rest_angle": {"lower": 55.0}}}``; a run config's own ``parameters`` overrides
+    #: apply on top, and a name the plant does not declare is ignored.
+    plant_parameter_overrides: Mapping[str, Mapping[str, Mapping[str, float]]] = {}
     #: The registered gait this one is on a plant that senses its feet's contacts
     #: (:attr:`Plant.senses_contact`): the bound is the reactive bound there (None: itself everywhere).
     contact_variant: str | None = None

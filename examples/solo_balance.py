@@ -2,6 +2,8 @@
 
     python examples/solo_balance.py                      # the table of docs/solo12.md "Gaits that balance"
     python examples/solo_balance.py --seeds 0,1 --blocks 1 --omega 210
+    python examples/solo_balance.py --rows pace --omega 105 --values '{"knee_rest_angle": 72}' \
+        --plant-settings '{"heading_gain_per_rad": 0}'    # every row at other parameters / plant settings
 
 For each gait, hip speed and seed: ``plant.reset(seed)``, one block to walk in, then
 ``--blocks`` blocks of 5 strides, noiseless, at the initial parameters (a row's gains are the
@@ -20,6 +22,7 @@ small distance: one such block made a mean of 2870), beside the trot's at the sa
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
 import numpy as np
@@ -28,10 +31,12 @@ from adaptix.runs.config import RunConfig
 from adaptix.runs.resolve import resolve
 
 FORWARD_M_S = 0.15
+#: no yaw PD: the plant's heading loop steers (plugins/gaits/attitude.py)
+NO_YAW = {"yaw_feedback_gain": 0.0, "yaw_rate_feedback_gain": 0.0}
 PACE_GAINS = {"roll_feedback_gain": 4.0, "roll_rate_feedback_gain": 200.0,
-              "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0}
+              "pitch_feedback_gain": 3.0, "pitch_rate_feedback_gain": 60.0, **NO_YAW}
 ROLL_ONLY = {"roll_feedback_gain": 3.0, "roll_rate_feedback_gain": 80.0,
-             "pitch_feedback_gain": 0.0, "pitch_rate_feedback_gain": 0.0}
+             "pitch_feedback_gain": 0.0, "pitch_rate_feedback_gain": 0.0, **NO_YAW}
 #: the pace without double support (duty factor 0.5), its setting before its default became the double support
 #: (duty factor 0.567: all four feet down for 0.067 of a stride twice a stride, with the gains
 #: examples/solo_balance_search.py found for it at 105 deg/s)
@@ -52,7 +57,9 @@ ROWS = (
     ("pace roll + pitch PD (4 deg/deg 200 ms, 3 deg/deg 60 ms)", "pace", PACE_SINGLE_SUPPORT, PACE_GAINS, {}),
     ("pace roll + pitch PD, heading loop capped at 0.1", "pace", PACE_SINGLE_SUPPORT, PACE_GAINS,
      {"heading_max_fraction": 0.1}),
-    ("pace, its default: duty factor 0.567, roll PD 4.11 deg/deg 182 ms, pitch PD 0.66 51.5 ms", "pace", {}, {}, {}),
+    ("pace, duty factor 0.567, roll PD 4.11 deg/deg 182 ms, pitch PD 0.66 51.5 ms, the plant's heading loop", "pace",
+     {}, NO_YAW, {}),
+    ("pace, its default: the same with the yaw PD (0.3 deg/deg, 30 ms) for the heading loop", "pace", {}, {}, {}),
     ("bound open loop", "bound", {"attitude_feedback": False}, {}, {}),
     ("bound pitch PD, the ideal drive's (0.7 deg/deg, 30 ms)", "bound", {}, BOUND_IDEAL_DRIVE, {}),
     ("bound roll + pitch PD (its default)", "bound", {}, {}, {}),
@@ -72,7 +79,8 @@ def measure(gait: str, omega_deg_s: float, gait_settings: dict, values: dict, pl
                        gait_settings={"hip_angular_velocity_deg_s": omega_deg_s, **gait_settings})
     setup = resolve(config, build_adapter=False)
     try:
-        values_si = setup.values_si({**setup.space.initial(), **values})
+        declared = {name: value for name, value in values.items() if name in setup.all_specs}
+        values_si = setup.values_si({**setup.space.initial(), **declared})
         speeds, invalid, costs = [], [], []
         for seed in seeds:
             setup.plant.reset(seed)
@@ -100,10 +108,16 @@ def main(argv=None) -> int:
     p.add_argument("--omega", default="105,210", help="hip speeds (deg/s)")
     p.add_argument("--seeds", default="0,1,2,3,4,5,6,7,8,9")
     p.add_argument("--blocks", type=int, default=2, help="measured blocks per seed, after one to walk in")
-    p.add_argument("--rows", default=None, help="row labels to run, separated by ';' (default: all)")
+    p.add_argument("--rows", default=None, help="rows to run: their gaits or their labels' beginnings, separated "
+                                                "by ';' (default: all)")
+    p.add_argument("--values", default="{}", help="parameter values (JSON, working units) over every row's; a "
+                                                  "name the row's gait does not declare is skipped")
+    p.add_argument("--plant-settings", default="{}", help="plant settings (JSON) over every row's")
     args = p.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",")]
-    rows = [r for r in ROWS if args.rows is None or r[0] in args.rows.split(";")]
+    wanted = args.rows.split(";") if args.rows is not None else None
+    rows = [r for r in ROWS if wanted is None or any(r[1] == w or r[0].startswith(w) for w in wanted)]
+    extra_values, extra_plant = json.loads(args.values), json.loads(args.plant_settings)
     print(f"| gait | hip speed (deg/s) | seeds >= {FORWARD_M_S} m/s | mean speed (m/s), min-max | "
           "seeds with an invalid block | "
           "median CoT (walking seeds) | CoT / trot's |")
@@ -111,7 +125,8 @@ def main(argv=None) -> int:
     for omega in (float(w) for w in args.omega.split(",")):
         trot_cot = math.nan
         for label, gait, settings, values, plant_settings in rows:
-            out = measure(gait, omega, settings, values, plant_settings, seeds, args.blocks)
+            out = measure(gait, omega, settings, {**values, **extra_values}, {**plant_settings, **extra_plant}, seeds,
+                          args.blocks)
             speeds = np.array(out["speeds"])
             if gait == "trot":
                 trot_cot = out["cot"]

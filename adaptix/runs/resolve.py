@@ -113,6 +113,10 @@ def resolve(config: RunConfig, registry: Registry | None = None, *, build_adapte
             if spec.name in specs:
                 raise ConfigError(f"parameter {spec.name!r} is declared by both the gait and the plant")
             specs[spec.name] = spec
+        gait_ranges = gait.plant_parameter_overrides.get(config.plant, {}) if gait else {}
+        for name, override in gait_ranges.items():
+            if name in specs:  # the ranges this gait walks in on this plant (Gait.plant_parameter_overrides)
+                specs[name] = specs[name].with_overrides(**override)
         unknown = sorted(set(config.parameters) - set(specs))
         if unknown:
             raise ConfigError(f"parameters: unknown parameter(s) {unknown}; declared: {sorted(specs)}")

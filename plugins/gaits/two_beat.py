@@ -84,5 +84,11 @@ class PaceGait(TwoBeatGait):
     #: the swinging side, the pitch PD turns walking in place into walking forward (docs/solo12.md). The pace's
     #: gains at duty 0.5 were 4 deg/deg, 200 ms and 3 deg/deg, 60 ms
     initial_attitude_gains = {"roll_feedback_gain": 4.11, "roll_rate_feedback_gain": 182.2,
-                              "pitch_feedback_gain": 0.66, "pitch_rate_feedback_gain": 51.5}
+                              "pitch_feedback_gain": 0.66, "pitch_rate_feedback_gain": 51.5,
+                              # the yaw PD (deg/deg, ms) instead of the plant's heading loop, which pumps the
+                              # pace's yaw at 105 deg/s and cannot hold it at 210 (docs/solo12.md)
+                              "yaw_feedback_gain": 0.3, "yaw_rate_feedback_gain": 30.0}
+    #: the knee rest angles (deg) it restarts from after an invalid block: online, at 40-45 deg the restarts fall
+    #: or walk backward at 105 deg/s, at 110-114 deg they stay in place at 210 (docs/solo12.md)
+    plant_parameter_overrides = {"solo12": {"knee_rest_angle": {"lower": 55.0, "upper": 100.0}}}
     planar_equivalent = "trot"

@@ -88,8 +88,15 @@ def test_bound_at_105_deg_s_walks_forward_with_double_support():
 
 
 def test_pace_at_105_deg_s_walks_forward_with_double_support():
-    # docs/solo12.md: the pace's default, duty factor 0.567 and its gains, walks forward in 10 of 10 seeds at
-    # 105 deg/s
-    double_support = _datasheet_drive_velocity(105.0, {}, {}, PaceGait)
+    # docs/solo12.md: duty factor 0.567 and the pace's roll and pitch gains walk forward in 10 of 10 seeds at
+    # 105 deg/s, steered by the plant's heading loop (the pace's yaw PD off)
+    no_yaw = {"yaw_feedback_gain": 0.0, "yaw_rate_feedback_gain": 0.0}
+    double_support = _datasheet_drive_velocity(105.0, {}, no_yaw, PaceGait)
     assert double_support > 0.15  # measured 0.20 m/s
-    assert _datasheet_drive_velocity(105.0, {"duty_factor": 0.5}, {}, PaceGait) < double_support - 0.05  # 0.10 m/s
+    assert _datasheet_drive_velocity(105.0, {"duty_factor": 0.5}, no_yaw, PaceGait) < double_support - 0.05  # 0.10
+
+
+def test_the_paces_yaw_pd_walks_it_where_the_plants_heading_loop_does_not():
+    # at duty 0.5 and 105 deg/s the heading loop's sweep changes leave the pace at 0.10 m/s (the test above);
+    # the yaw PD through the abductions (the pace's default, which turns the heading loop off) walks it at 0.20
+    assert _datasheet_drive_velocity(105.0, {"duty_factor": 0.5}, {}, PaceGait) > 0.15

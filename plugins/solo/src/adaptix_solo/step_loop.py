@@ -62,7 +62,9 @@ def step_samples(skeleton, ground, geometry: np.ndarray, par: np.ndarray, ctl: n
     open loop) adds its offsets to every leg's abduction and hip targets at each control sample, from
     the trunk's roll, pitch and rates at the sample's start (``trunk_attitude``): a stance leg's torques
     the trunk, a swing leg's places its foot (applied to the scheduled stance legs only, the pace at
-    105 deg/s rolled +-14 deg and kept 35% of its stance contact; on all four, +-4 deg and 85%).
+    105 deg/s rolled +-14 deg and kept 35% of its stance contact; on all four, +-4 deg and 85%). A PD
+    that ``steers`` adds its yaw offset to the front abductions and takes it from the hind ones, and
+    the kernel's heading loop is off for the walk (``par``'s steering gain set to 0).
     """
     sk = skeleton
     n = len(ctl)
@@ -82,10 +84,16 @@ def step_samples(skeleton, ground, geometry: np.ndarray, par: np.ndarray, ctl: n
     done = n
     fall = 0
     rot = np.empty((3, 3))
+    steers = attitude is not None and getattr(attitude, "steers", False)
+    if steers:
+        par[kernel.P_STEER] = 0.0
+    front_hind = np.array([1.0, 1.0, -1.0, -1.0])  # leg order FL, FR, HL, HR
     for j in range(n):
         if attitude is not None:  # the IMU's attitude at the sample, into every leg's targets
             kernel.rotation_matrix(q, rot)
             abduction, hip = attitude.stance_offsets(*trunk_attitude(rot, v))
+            if steers:  # yaw from the walking direction x and its rate (the angular velocity's z, world)
+                abduction = abduction + front_hind * attitude.yaw_offset(math.atan2(rot[1, 0], rot[0, 0]), v[2])
             ctl[j, kernel.C_TARGET:kernel.C_TARGET + 12:3] += abduction
             ctl[j, kernel.C_TARGET + 1:kernel.C_TARGET + 12:3] += hip
         for sub in range(substeps):
