@@ -108,4 +108,16 @@ HIP_DRIVE_DATASHEET = {
 }
 
 
-__all__ = ["DriveSettings", "HIP_DRIVE_DATASHEET", "add_reflected_inertia"]
+#: the paper's Eq. 5 torque source tau = R_G k_t I: no rotor, a lossless gear, no friction, no voltage limit
+#: (DriveSettings' own defaults, as plant settings for a plant whose defaults are another drive)
+IDEAL_DRIVE = {
+    "drive_rotor_inertia_kg_m2": 0.0,
+    "drive_gear_efficiency_driving": 1.0,
+    "drive_gear_efficiency_backdriven": 1.0,
+    "drive_coulomb_friction_nm": 0.0,
+    "drive_viscous_friction_nms_per_rad": 0.0,
+    "drive_bus_voltage_v": None,
+}
+
+
+__all__ = ["DriveSettings", "HIP_DRIVE_DATASHEET", "IDEAL_DRIVE", "add_reflected_inertia"]

@@ -26,7 +26,7 @@ import numpy as np
 from adaptix.metrics import STANDARD_GRAVITY_M_S2, ElectricalCoT
 from adaptix.records import EQ5_PARTS, eq5_part_means_w
 from adaptix.runs.config import parse_set
-from adaptix.sim.drive import HIP_DRIVE_DATASHEET
+from adaptix.sim.drive import HIP_DRIVE_DATASHEET, IDEAL_DRIVE
 
 # (omega deg/s, r deg, P_td 1e5 Pa, paper's V m/s): Table 2's flat 100 kN/m optima
 PAPER_POINTS = ((70.0, 13.5, 2.0, 0.30), (105.0, 15.0, 2.5, 0.44), (140.0, 18.0, 2.75, 0.65))
@@ -173,10 +173,12 @@ def _dt(args) -> None:
 #: (slope deg, omega deg/s, r deg, P_td 1e5 Pa, paper's optimum CoT), 100 kN/m
 ENERGY_POINTS = ((0.0, 70.0, 13.5, 2.0, 0.2098), (0.0, 105.0, 15.0, 2.5, 0.2513), (0.0, 140.0, 18.0, 2.75, 0.2932),
                  (6.0, 105.0, 14.75, 2.5, 0.2705), (-6.0, 105.0, 15.25, 3.25, 0.2460))
-#: the hip drive and slope variants of that table: (label, plant settings)
-ENERGY_VARIANTS = (("ideal drive", {}), ("datasheet drive", HIP_DRIVE_DATASHEET),
-                   ("ideal drive, slope in the contact", {"slope_mode": "contact"}),
-                   ("datasheet drive, slope in the contact", {**HIP_DRIVE_DATASHEET, "slope_mode": "contact"}))
+#: the hip drive and slope variants of that table: (label, plant settings), on the identified model (stage 5:
+#: its drive, the slope in the contact); the variants swap its drive or its slope mode
+ENERGY_VARIANTS = (("identified drive, slope in the contact", {}),
+                   ("ideal drive, slope in the contact", IDEAL_DRIVE),
+                   ("datasheet drive, slope in the contact", HIP_DRIVE_DATASHEET),
+                   ("identified drive, slope as an incline", {"slope_mode": "incline"}))
 
 
 def _energy(args) -> None:

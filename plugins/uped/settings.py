@@ -24,6 +24,12 @@ from .description import UPedDescription
 #: UPed's legs in the order of the gait's target columns (the one declaration of that order; model.py's
 #: LEG_NAMES is it); planar: the left and right leg of a pair move in one plane
 LEGS = LegLayout(("front_left", "front_right", "hind_left", "hind_right"), ("hip",), planar=True)
+#: the URDF links of the four legs (each leg's proximal bar, cylinder and rod with its foot)
+LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
+
+# Identified by stage 5 (docs/identify/README.md): the trunk's and every leg link's mass factor on uped.urdf's
+# chosen masses (6.4 kg trunk, 1.15 kg a leg): 6.58 kg and 1.44 kg, 12.3 kg in all (chosen: 11.0 kg)
+IDENTIFIED_MASS_SCALE = {"trunk": 1.02836, **{link: 1.24801 for link in LEG_LINKS}}
 
 
 class UPedSettings(GroundSettings, DriveSettings):
@@ -31,9 +37,41 @@ class UPedSettings(GroundSettings, DriveSettings):
 
     The ground settings are the core's (adaptix.sim.ground.GroundSettings: the paper's Sec. 4.1.1
     uneven ground, 100 kN/m tile or 20 kN/m mulch), and so are the hip drive's
-    (adaptix.sim.drive.DriveSettings: rotor inertia, gear losses, friction, bus voltage; default the
-    ideal torque source R_G k_t I of the paper's Eq. 5, datasheet values in HIP_DRIVE_DATASHEET).
+    (adaptix.sim.drive.DriveSettings: rotor inertia, gear losses, friction, bus voltage). UPed's
+    defaults are the identified model's (stage 5, docs/identify/README.md): its hip drive within
+    the datasheet ranges of HIP_DRIVE_DATASHEET, the slope in the contact, the swing retraction
+    without the held charge. ``ideal_drive``-like settings (efficiencies 1, no inertia or friction,
+    ``drive_bus_voltage_v = inf``) give the paper's Eq. 5 torque source.
     """
+
+    # the identified hip drive (stage 5; ranges and sources in plugins/uped/identify/stages.toml)
+    drive_rotor_inertia_kg_m2: float = Field(
+        default=3.29626e-6, ge=0,
+        description="motor-side inertia J_rotor (kg m^2); the joint sees J_rotor R_G^2. Identified (stage 5) in "
+        "0 to the datasheet's 3.54e-6 (RE 30 rotor 34.7 g cm^2 + GP 32 input 0.7 g cm^2)")
+    drive_gear_efficiency_driving: float = Field(
+        default=0.814437, gt=0, le=1,
+        description="gear efficiency eta_1 while the motor drives the load. Identified (stage 5) in 0.70 (the GP 32's "
+        "datasheet maximum for 3 stages) to 1")
+    drive_gear_efficiency_backdriven: float = Field(
+        default=0.55113, gt=0, le=1,
+        description="gear efficiency eta_2 while the load back-drives the motor (braking). Identified (stage 5) in "
+        "0.5 to 1 (textbook estimate 2 - 1/eta_1)")
+    drive_coulomb_friction_nm: float = Field(
+        default=0.281689, ge=0,
+        description="dry friction at the joint (N m). Identified (stage 5) in 0 to 0.5 (the RE 30's no-load "
+        "friction x 51 ~ 0.2 N m, with the gearhead's)")
+    drive_viscous_friction_nms_per_rad: float = Field(
+        default=0.0220815, ge=0, description="viscous friction at the joint (N m s/rad). Identified (stage 5) in 0-0.4")
+    drive_bus_voltage_v: float | None = Field(
+        default=24.0, gt=0,
+        description="supply voltage of the amplifier (V): |R I + k_t R_G omega| <= it; none or inf: unlimited. "
+        "The RE 30's 24 V winding")
+    slope_mode: Literal["incline", "contact"] = Field(
+        default="contact",
+        description="how the slope acts (takes effect at the next reset): 'contact' (UPed's default since stage 5: "
+        "the uphill rows of Table 2 come within the paper's order only so), the ground's height stays level and each "
+        "foot's contact normal is tilted by its cell's slope; 'incline', the ground rises along it and the robot climbs")
 
     dt_s: float = Field(default=0.001, gt=0, description="physics time step (s); must divide the controller period")
     renamed = {
@@ -47,10 +85,10 @@ class UPedSettings(GroundSettings, DriveSettings):
     min_trunk_clearance_m: float = Field(
         default=0.07, description="trunk centre closer than this to the ground is 'trunk on the ground' (half height 0.05 m)"
     )
-    # "retract_held" since the identification (docs/identify/history.md, "the charge held retracted",
-    # whose premise, that the legs' air must do the lifting, was withdrawn); "retract" was the default before
+    # "retract" again since stage 5 (docs/identify/README.md: without the held charge the one objective's J
+    # went 16.03 -> 14.46); "retract_held" from stage 1 until then, for a premise that was withdrawn
     swing_valve: Literal["retract", "retract_held", "vent", "supply"] = Field(
-        default="retract_held",
+        default="retract",
         description="valve state in swing before the recharge: rod side to the retraction supply and cap side "
         "vented (the double-acting piston retracts the leg; with 'retract_held' the rod side also holds it retracted "
         "while the cap side is charged, until the planned touchdown), cap side vented only, or cap side on the P_td supply",
@@ -66,7 +104,7 @@ class UPedSettings(GroundSettings, DriveSettings):
         description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"
     )
     recharge_lead_s: float = Field(
-        default=0.020367, gt=0,  # identified (docs/uped.md, "Identification"); 0.030 chosen before
+        default=0.0376384, gt=0,  # identified by stage 5 (stage 1's: 0.020367; chosen before: 0.030)
         description="swing_valve 'retract': the cap side is charged to P_td (rod side vented) this long before the "
         "planned touchdown (at most the whole swing), plus recharge_lead_pressure_s, extending the retracted leg "
         "to its full-extension stop",
@@ -90,9 +128,10 @@ class UPedSettings(GroundSettings, DriveSettings):
     settle_time_s: float = Field(default=0.4, ge=0, description="standing time after a reset before walking")
     description_path: str | None = Field(default=None, description="alternative uped.toml")
     mass_scale: dict[str, float] = Field(
-        default_factory=dict,
+        default_factory=lambda: dict(IDENTIFIED_MASS_SCALE),
         description="{URDF link: factor} scaling that link's mass and rotational inertia (DART and pinocchio "
-        "alike), e.g. {trunk = 0.9}: how mass distributions are tried without a new URDF",
+        "alike), e.g. {trunk = 0.9}: how mass distributions are tried without a new URDF. A given mapping replaces "
+        "the default, the identified factors (trunk 1.02836, every leg link 1.24801), whole; {} is the URDF's masses",
     )
     description_overrides: dict[str, dict[str, float]] = Field(
         default_factory=dict,

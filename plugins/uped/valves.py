@@ -14,13 +14,14 @@ L_td = L0 - x_td (x_td the stroke at closing, normally 0), and during stance Eq.
 about that state (physics.valve_piston_force_n). ``swing_valve = "vent"`` (cap side
 vented, no retraction, charged over the last ``recharge_fraction`` of the swing) and
 ``"supply"`` (cap side on P_td all swing) are kept for comparison; docs/uped.md explains
-both. ``"retract_held"`` (the shipped default since stage 1 of the identification): the cap side
+both. ``"retract_held"`` (the shipped default from stage 1 of the identification until stage 5): the cap side
 is charged to P_td while the rod side still holds the leg retracted, and the rod side vents only
 when the valve closes at the planned touchdown, so a leg whose charge does not beat the hold lands
 short with its gas at P_td and is pushed longer by it during stance, with the supply's energy. It
 was added for an uphill argument since withdrawn (docs/identify/history.md); whether it and the
 other structures not in the paper earn their place is measured by the identification's one
-objective (docs/identify/README.md).
+objective (docs/identify/README.md): the retraction does (without it the swing foot drags), the
+held charge does not, so ``"retract"`` is the default again.
 
 Pure numpy: no DART, no numba (the swing intervals are the core's, adaptix.sim.gait_sampling).
 """

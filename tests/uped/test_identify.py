@@ -94,24 +94,43 @@ def test_a_condition_that_never_walks_scores_the_penalty(monkeypatch):
 
 
 def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prior():
-    """uped.toml and the settings ship docs/identify's best candidate; the optimiser starts from PRIOR."""
+    """uped.toml and the settings ship stage 5's best candidate (docs/identify/stage5); stage 1 starts from
+    PRIOR, and stage 2 from stage 1's best, written out in identify.STAGE1_BEST."""
     import json
     from pathlib import Path
 
-    best = json.loads((Path(__file__).parents[2] / "docs" / "identify" / "identify-best.json").read_text())
-    for unknown, shipped, identified in zip(UNKNOWNS, current_theta(), best["theta"], strict=True):
-        # uped.toml holds 6 significant figures of the candidate
+    docs = Path(__file__).parents[2] / "docs" / "identify"
+    best = json.loads((docs / "stage5" / "identify-best.json").read_text())
+    stage = identify.STAGES[5]
+    for unknown, shipped, identified in zip(stage.unknowns, current_theta(stage.unknowns), best["theta"], strict=True):
+        # uped.toml and the settings hold 6 significant figures of the candidate
         assert unknown.value(shipped) == pytest.approx(unknown.value(identified), rel=1e-5), unknown.name
     from adaptix_uped.settings import UPedSettings
 
-    assert UPedSettings().swing_valve == best["settings"]["swing_valve"] == identify.STRUCTURE["swing_valve"]
-    # stage 2 starts from the same candidate, written out in identify.STAGE1_BEST
+    shipped = UPedSettings()
+    assert {k: getattr(shipped, k) for k in stage.settings} == stage.settings == {
+        k: best["settings"][k] for k in stage.settings}  # the retraction without the hold, contact slope, 24 V
+    stage1 = json.loads((docs / "identify-best.json").read_text())
     assert [identify.STAGE1_BEST[(u.section, u.key)] for u in UNKNOWNS] == pytest.approx(
-        [u.value(x) for u, x in zip(UNKNOWNS, best["theta"])], rel=1e-5)
+        [u.value(x) for u, x in zip(UNKNOWNS, stage1["theta"])], rel=1e-5)
     prior = identify.prior_theta()
     assert prior != pytest.approx(current_theta())
     assert [u.value(x) for u, x in zip(UNKNOWNS, prior)] == pytest.approx(
         [identify.PRIOR[(u.section, u.key)] for u in UNKNOWNS])
+
+
+def test_stages_1_to_4_state_the_model_they_ran_on():
+    """An adoption changes the shipped defaults; stages 1-4's candidates state the ones they ran on (the ideal
+    drive, the incline, the URDF's masses, stage 1's swing valve), so their commands measure what they did."""
+    from adaptix_uped.settings import UPedSettings
+
+    for n in (1, 2, 3, 4):
+        settings = identify.STAGES[n].settings
+        assert settings["slope_mode"] == "incline" and settings["swing_valve"] == "retract_held"
+        assert settings["drive_gear_efficiency_driving"] == 1.0 and settings["mass_scale"] == {}
+        model = UPedSettings(**settings)
+        assert model.kernel_figures()[4] == float("inf") and model.reflected_inertia_kg_m2(51.0) == 0.0
+    assert identify.STAGES[5].ran_on == {}  # stage 5 states its whole model in its unknowns and structure
 
 
 def _shape_sweep(cost):

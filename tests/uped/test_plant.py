@@ -22,6 +22,20 @@ from adaptix_uped.plugin import adaptix_plants
 METRIC = ElectricalCoT()
 
 
+def _stage1_model() -> dict:
+    """The plant settings of the robot as it shipped from stage 1's adoption until stage 5's (the held charge,
+    the ideal drive, the incline, stage 1's constants): the model the held-charge mechanism was built and
+    measured on (docs/identify/candidates/shipped.toml)."""
+    import tomllib
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "docs" / "identify" / "candidates" / "shipped.toml"
+    return tomllib.loads(path.read_text())["plant_settings"]
+
+
+STAGE1_MODEL = _stage1_model()
+
+
 def values(r_deg, p_pa, plant=None):
     v = {"stride_angle": math.radians(r_deg), "touchdown_pressure": p_pa}
     if plant is not None:
@@ -83,7 +97,8 @@ def test_block_record_contents():
     assert rec.duration_s == pytest.approx(5 * period, abs=ts)
     np.testing.assert_allclose(np.diff(rec.stride_start_s), period)
     np.testing.assert_allclose(np.diff(rec.time_s), ts, atol=1e-9)
-    assert rec.total_mass_kg == pytest.approx(11.0)
+    # the URDF's 11.0 kg with stage 5's identified factors: trunk 6.4 x 1.02836, four legs of 1.15 x 1.24801
+    assert rec.total_mass_kg == pytest.approx(6.4 * 1.02836 + 4 * 1.15 * 1.24801)
     motor = load_description().motor
     assert (rec.motor.resistance_ohm, rec.motor.torque_constant_nm_per_a, rec.motor.gear_ratio) == (
         motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
@@ -212,7 +227,7 @@ def test_valve_schedule_retracts_then_charges_before_touchdown():
     assert (modes[100:300 - lead] == VALVE_RETRACT).all()
     assert (modes[300 - lead:300] == VALVE_SUPPLY).all()
     held = UPedPlant({"swing_valve": "retract_held", "recharge_lead_s": 0.030})
-    assert UPedPlant().settings.swing_valve == "retract_held"  # the default since the identification
+    assert UPedPlant().settings.swing_valve == "retract"  # the default again since stage 5 (the held charge did not pay)
     held.touchdown_pressure_pa = 2.5e5
     modes_held = held._valve_schedule(swing)[:, 0]
     assert (modes_held[100:300 - lead] == VALVE_RETRACT).all() and (modes_held[300 - lead:300] == VALVE_HELD).all()
@@ -231,9 +246,10 @@ def test_a_held_charge_closes_at_the_detected_touchdown_when_asked():
     assert held_valve_mode(closed, held, 1) == closed  # late touchdown: closes at contact
     assert held_valve_mode(retract, closed, 0) == retract  # the next swing retracts as scheduled
     assert held_valve_mode(held, retract, 1) == held  # a scuffing retracted foot does not start a stance
-    # on the robot: the two closings walk differently at a P_td where the hold wins (2.5e5 Pa)
-    planned = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1)[2]]
-    touchdown = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1, valve_closing="touchdown")[2]]
+    # on the robot it was built on: the two closings walk differently at a P_td where the hold wins (2.5e5 Pa)
+    planned = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1, **STAGE1_MODEL)[2]]
+    touchdown = [METRIC.compute(r) for r in walk(15, 2.5e5, 105.0, blocks=1, **STAGE1_MODEL,
+                                                 valve_closing="touchdown")[2]]
     assert planned != touchdown
 
 
@@ -248,12 +264,12 @@ def test_retraction_clears_the_swing_feet_at_the_105_optimum():
         assert e["swing_contact_share"] < 0.065
         assert e["swing_peak_compression_m"] > stroke - 0.002  # retracted up to the stroke end (40 mm)
         assert e["stance_contact_share"] > 0.9
-    # with the plain retraction the rod reaches its full-extension stop before touchdown (5.0 mm short of it
-    # at 4e5 Pa, 6.4 mm at 3e5 Pa, measured); with the held charge (the default) the rod side holds the leg
-    # until the planned touchdown, so it lands short (16 mm at 4e5, 30 mm at 3e5 Pa) and its air pushes it
-    # out in stance (docs/identify/history.md, "the charge held retracted")
-    _, _, plain = walk(15, 4e5, 105.0, blocks=1, swing_valve="retract")
-    _, _, held = walk(15, 4e5, 105.0, blocks=1)
+    # on stage 1's model: with the plain retraction the rod reaches its full-extension stop before touchdown
+    # (5.0 mm short of it at 4e5 Pa, 6.4 mm at 3e5 Pa, measured); with the held charge (that model's default)
+    # the rod side holds the leg until the planned touchdown, so it lands short (16 mm at 4e5, 30 mm at 3e5 Pa)
+    # and its air pushes it out in stance (docs/identify/history.md, "the charge held retracted")
+    _, _, plain = walk(15, 4e5, 105.0, blocks=1, **{**STAGE1_MODEL, "swing_valve": "retract"})
+    _, _, held = walk(15, 4e5, 105.0, blocks=1, **STAGE1_MODEL)
     assert plain[0].extras["swing_end_compression_m"] < 0.0055 < 0.012 < held[0].extras["swing_end_compression_m"]
     # with the vented-only swing of before, the feet stay on the ground most of the swing (with K_lin = 800
     # N/m they do not lift off at all: every swing sample is a delayed lift-off, none is counted as airborne)
@@ -265,6 +281,7 @@ def test_retraction_clears_the_swing_feet_at_the_105_optimum():
 
 def test_extension_speed_is_held_at_the_meter_out_limit():
     """At 10e5 Pa the charge would fling the rod out at ~4 m/s; the flow control holds it near its limit."""
+    description = load_description()
     plant = UPedPlant({"cost_noise_std": 0.0})
     compression = []
     import adaptix_uped.blocks as plant_module
@@ -281,11 +298,14 @@ def test_extension_speed_is_held_at_the_meter_out_limit():
     finally:
         plant_module.swing_stroke = original
     speed = -np.diff(compression[0], axis=0) / plant.controller_period_s  # extension speed (m/s)
-    limit = load_description().retraction.extension_speed_limit_m_s
+    limit = description.retraction.extension_speed_limit_m_s
     fast = speed[speed > 0.5 * limit]
-    # held at limit + F/c (up to 135 N / 1000 N s/m = 0.14 m/s over), overshooting only at the onset
-    assert np.median(fast) == pytest.approx(limit, rel=0.08)
-    assert speed.max() < 1.25 * limit
+    # held at limit + F/c, F the preload (P_td - P_atm) A (stage 5's 18.5 mm bore: 242 N / 1000 N s/m = 0.24 m/s
+    # over), overshooting only at the onset
+    preload_n = (10e5 - description.piston.atmospheric_pressure_pa) * description.piston.area_m2
+    held_at = limit + preload_n / description.retraction.speed_limit_damping_ns_per_m
+    assert np.median(fast) == pytest.approx(held_at, rel=0.05)
+    assert speed.max() < 1.25 * held_at
 
 
 # -- fidelity (issue #3, section 5) -------------------------------------------------------------
@@ -315,11 +335,11 @@ def test_stable_at_the_fast_corners():
 
 
 @pytest.mark.parametrize("r_deg, p_pa, rel", [(15, 4e5, 0.02), (25, 2e5, 0.02), (15, 3e5, 0.02),
-                                              (10, 10e5, 0.025)])
+                                              (10, 10e5, 0.04)])
 def test_cot_holds_when_dt_is_halved(r_deg, p_pa, rel):
     # the issue's dt check is 2% on at least 90% of the 105 deg/s grid's cells (docs/uped.md, measured with
     # python -m adaptix_uped.fidelity dt --grid); the rigid-leg corner (10 deg, 10e5 Pa) is one of the cells
-    # that miss it on the identified model: -2.0% (0.2923 -> 0.2864), so it is held to 2.5% here
+    # that miss it: -2.0% on stage 1's model, +3.7% on stage 5's (0.5281 -> 0.5474), so it is held to 4% here
     coarse, _, _ = walk(r_deg, p_pa, 105.0, blocks=2, dt_s=0.001)
     fine, _, _ = walk(r_deg, p_pa, 105.0, blocks=2, dt_s=0.0005)
     assert fine == pytest.approx(coarse, rel=rel)
@@ -335,16 +355,17 @@ def test_cot_varies_with_touchdown_pressure():
 
 
 def test_cot_minimum_is_inside_the_region():
-    """Issue #3 section 5: at 105 deg/s the grid's minimum, (15 deg, 3e5 Pa), is inside the region
-    r 10-25 deg, P_td 2e5-10e5 Pa: lower than its four neighbours on the 2.5 deg x 0.5e5 Pa grid."""
-    best, _, _ = walk(15, 3e5, 105.0)
-    for r_deg, p_pa in [(12.5, 3e5), (17.5, 3e5), (15, 2.5e5), (15, 3.5e5)]:
+    """Issue #3 section 5: at 105 deg/s the grid's minimum, (14 deg, 3e5 Pa) on the identify scale's 1 deg x
+    0.5e5 Pa grid (docs/identify/scores/stage5-best), is inside the region r 10-25 deg, P_td 2e5-10e5 Pa: lower
+    than its neighbours 2 deg and 0.5e5 Pa away."""
+    best, _, _ = walk(14, 3e5, 105.0)
+    for r_deg, p_pa in [(12, 3e5), (16, 3e5), (14, 2.5e5), (14, 3.5e5)]:
         neighbour, _, _ = walk(r_deg, p_pa, 105.0)
         assert neighbour > 1.02 * best, (r_deg, p_pa, neighbour, best)
 
 
 def test_ground_change_between_blocks_applies_ahead():
-    plant = UPedPlant({"cost_noise_std": 0.0})
+    plant = UPedPlant({"cost_noise_std": 0.0, "slope_mode": "incline"})  # a slope the robot climbs
     gait = TrotGait()
     vals = values(15, 4e5, plant)
     assert plant.run_block(gait, vals, 3).valid

@@ -14,11 +14,10 @@ from importlib import resources
 
 from adaptix.experiments.sweep import GridAxis
 
-from ..settings import LEGS
+from ..settings import LEG_LINKS
 
 R, P = "stride_angle", "touchdown_pressure"
 #: every link of the four legs (uped.urdf), for the leg mass factor
-LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
 
 
 @dataclass(frozen=True)
@@ -67,11 +66,14 @@ class Stage:
     #: (:func:`.score.score`) on the stage's reduced grids, so that the search minimises what its finalists
     #: are judged by
     objective: str = "reduced"
+    #: the shipped defaults this stage ran on (stages.toml's ``shipped_defaults``), stated in its candidates
+    #: so that a later adoption does not change what its documented command measures; not in its tag
+    ran_on: Mapping[str, object] = field(default_factory=dict)
 
     @property
     def settings(self) -> dict:
         """The fixed plant settings of every candidate of this stage."""
-        return {**STRUCTURE, **self.structure}
+        return {**self.ran_on, **STRUCTURE, **self.structure}
 
 
 def _load() -> dict:
@@ -107,7 +109,8 @@ def _stage(table: Mapping) -> Stage:
                  p_offsets_1e5pa=None if p_offsets is None else tuple(p_offsets),
                  uphill_levels=table.get("uphill_levels", True), date=str(table.get("date", "")),
                  outcome=table.get("outcome", ""), structure=dict(table.get("structure", {})),
-                 objective=table.get("objective", "reduced"))
+                 objective=table.get("objective", "reduced"),
+                 ran_on=dict(_DATA["shipped_defaults"][table["ran_on"]]) if "ran_on" in table else {})
 
 
 STAGES: dict[int, Stage] = {t["number"]: _stage(t) for t in _DATA["stages"]}
@@ -161,6 +164,14 @@ def current_theta(unknowns: Sequence[Unknown] = UNKNOWNS) -> list[float]:
 
     description = load_description().model_dump()
     settings = UPedSettings().model_dump()
-    values = {(u.section, u.key): settings[u.key] if u.section == "settings" else description[u.section][u.key]
-              for u in unknowns}
-    return theta_of(values, unknowns)
+
+    def shipped(u: Unknown) -> float:
+        if u.section == "settings":
+            return settings[u.key]
+        if u.section == "mass_scale":
+            return settings["mass_scale"].get(u.key, 1.0)
+        if u.section == "mass_scale_legs":  # one factor for every leg link
+            return settings["mass_scale"].get(LEG_LINKS[0], 1.0)
+        return description[u.section][u.key]
+
+    return theta_of({(u.section, u.key): shipped(u) for u in unknowns}, unknowns)
