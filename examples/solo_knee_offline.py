@@ -1,12 +1,13 @@
 """The offline search the Solo-12 knee study is measured against (docs/knee.md section 6, issue 21).
 
-    python examples/solo_knee_offline.py --store adaptix-runs/knee/solo-knee.db --csv docs/knee/solo-knee-offline.csv
+    python examples/solo_knee_offline.py --store adaptix-runs/knee/solo-knee.db --csv docs/knee/solo-knee-offline-4-pop16.csv
     python examples/solo_knee_offline.py --store adaptix-runs/knee/solo-knee.db --resume      # after an interruption
 
-CMA-ES (pycma) with a fixed budget of evaluations over the online runs' parameters (``--adapt``, by
-default the 4-parameter knee study's stride angle, step height, knee stiffness and knee rest angle),
-searched in the unit box of their declared bounds from their declared initial values, the online
-runs' start. One evaluation is one point of ``adaptix sweep``: the sweep's own work unit
+CMA-ES (pycma) with a fixed budget of evaluations (default 160, 10 generations of 16) over the online
+runs' parameters (``--adapt``, by default the 4-parameter knee study's stride angle, step height, knee
+stiffness and knee rest angle), searched in the unit box of their declared bounds from their declared
+initial values, the online runs' start (``--start`` another point, with a smaller ``--sigma`` a local
+search). One evaluation is one point of ``adaptix sweep``: the sweep's own work unit
 (``adaptix.experiments.units.sweep_point_unit``), the parameters held fixed, one block to walk in,
 then ``--duration`` simulated seconds of 5-stride blocks, on noiseless blocks (the plant's CoT noise
 ``cost_noise_std`` off) over the ground of one seed (the same ground at every point: common random
@@ -58,13 +59,17 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--store", default="adaptix-runs/knee/solo-knee.db")
     p.add_argument("--adapt", default=",".join(KNEE_STUDY), help="the searched parameters (comma-separated)")
-    p.add_argument("--budget", type=int, default=64, help="evaluations of the search (whole generations)")
-    p.add_argument("--popsize", type=int, default=8, help="CMA-ES population (pycma's default in 4-D)")
-    p.add_argument("--sigma", type=float, default=0.25, help="initial step, as a fraction of each parameter's range")
+    # 16 x 10 generations: the first search (8 x 8, sigma 0.25) settled at a stiff knee (14 N m/rad, 2.10)
+    # that the online runs beat (docs/knee.md section 6); a larger population sees more of a rugged landscape
+    p.add_argument("--budget", type=int, default=160, help="evaluations of the search (whole generations)")
+    p.add_argument("--popsize", type=int, default=16, help="CMA-ES population (pycma's default in 4-D is 8)")
+    p.add_argument("--sigma", type=float, default=0.3, help="initial step, as a fraction of each parameter's range")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds of walking per evaluation")
     p.add_argument("--confirm-repeats", type=int, default=5, help="grounds the best point is measured again over")
     p.add_argument("--seed", type=int, default=1, help="the experiment's seed (the ground's and pycma's)")
-    p.add_argument("--name", default=None, help="experiment name (default: solo-knee-offline-<N parameters>)")
+    p.add_argument("--start", help="working values to start from, NAME=VALUE,... (default: the declared initial "
+                   "values); a local search from a point found otherwise, e.g. an online run's end")
+    p.add_argument("--name", default=None, help="experiment name (default: solo-knee-offline-<N parameters>-pop<popsize>)")
     p.add_argument("--resume", action="store_true", help="continue the interrupted search of the same identity")
     p.add_argument("--csv", help="write every evaluation and the confirmed best point here")
     args = p.parse_args(argv)
@@ -78,7 +83,10 @@ def main(argv: list[str] | None = None) -> int:
         setup.close()
     lower = np.array([s.lower for s in specs])
     span = np.array([s.upper - s.lower for s in specs])
-    start = (np.array([s.initial for s in specs]) - lower) / span
+    given = dict(item.split("=") for item in args.start.split(",")) if args.start else {}
+    if set(given) - set(names):
+        p.error(f"--start names {sorted(set(given) - set(names))}, not searched: {names}")
+    start = (np.array([float(given.get(s.name, s.initial)) for s in specs]) - lower) / span
 
     def point(u: np.ndarray) -> dict[str, float]:
         """Working values of a unit-box point, rounded so that the store's keys read (1e-4 of a working unit)."""
@@ -92,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     # budget extends a finished search (the confirmation is a unit of its own point and repeats)
     identity = {"run": config.model_dump(mode="json"), "search": "cma", "popsize": args.popsize,
                 "sigma": args.sigma, "duration_s": args.duration}
-    name = args.name or f"solo-knee-offline-{len(names)}"
+    if given:
+        identity["start"] = {n: float(v) for n, v in given.items()}
+    name = args.name or f"solo-knee-offline-{len(names)}-pop{args.popsize}"
     rows: list[dict] = []
     with RunStore(Path(args.store)) as store:
         exp_id, resumed = store.open_experiment("search", name, identity, config.seed, resume=args.resume,
