@@ -18,7 +18,8 @@ convergence check (the change of the runs' mean last-100-block CoT over the last
 Without a store it prints section 6's convergence tables of the Solo-12 knee study (issue 21.4) from
 the CSVs committed under docs/knee/: ``solo-knee-windows.csv`` (every run's 50-block means of the CoT
 and of the parameters, written from the run store by ``--export``) and ``solo-knee-offline-4.csv``
-(examples/solo_knee_offline.py's search, whose confirmed best point the runs are measured against).
+and the other ``solo-knee-offline-4*.csv``: examples/solo_knee_offline.py's searches, whose lowest
+confirmed best point the runs are measured against).
 docs/knee.md gives the commands that rebuild the store those CSVs come from.
 """
 
@@ -173,26 +174,27 @@ def figure(store: RunStore, experiment_ids: list[int], path: str, minimum: float
 
 
 def export_windows(store: RunStore, experiment_ids: list[int], path: Path) -> None:
-    """Every finished run's WINDOW-block means (told and noiseless CoT, parameter values) as CSV rows."""
+    """Every finished run's WINDOW-block means (told and noiseless CoT, parameter values) as CSV rows; an
+    aborted run (the robot kept falling) as one row over the blocks it walked, with the reason in ``aborted``."""
     rows = []
     for exp_id in experiment_ids:
         experiment = store.experiment(exp_id)
         config = experiment["config"]["run"]
         for key, result in store.results(exp_id).items():
-            if result["aborted"]:
-                continue
             told = told_rows(store.block_rows(exp_id, key))
             # a compare's unit key names its adapter, a Monte Carlo's is one adapter's
             adapter = key.split("/")[0].removeprefix("adapter=") if key.startswith("adapter=") else config["adapter"]
             run = int(key.rsplit("run=", 1)[1])
-            for first in range(0, len(told) - WINDOW + 1, WINDOW):
-                window = told[first:first + WINDOW]
+            size = len(told) if result["aborted"] else WINDOW
+            for first in range(0, len(told) - size + 1, size):
+                window = told[first:first + size]
                 row = {"experiment": experiment["name"], "adapter": adapter, "parameters": len(config["adapt"]),
-                       "run": run, "first_block": first + 1, "last_block": first + WINDOW,
+                       "run": run, "first_block": first + 1, "last_block": first + size,
                        "cot": np.mean([r.told_cost for r in window]),
                        "noiseless_cot": np.mean([r.noiseless_cost for r in window])}
                 row.update({name: (np.mean([r.values[name] for r in window]) if name in window[0].values else "")
                             for name in SOLO_PARAMETERS})
+                row["aborted"] = result["aborted"] or ""
                 rows.append(row)
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -206,14 +208,20 @@ def offline_best(path: Path) -> dict[str, str]:
         return next(row for row in csv.DictReader(f) if row["generation"] == "best")
 
 
-def solo_tables(windows_csv: Path, offline_csv: Path) -> str:
-    """Section 6's convergence table per (experiment, adapter) and the paired 4- vs 5-parameter differences."""
-    best = offline_best(offline_csv)
-    optimum = float(best["mean_cost"])
+def solo_tables(windows_csv: Path, offline_csvs: list[Path]) -> str:
+    """Section 6's convergence table per (experiment, adapter) and the paired 4- vs 5-parameter differences,
+    against the lowest confirmed best of the offline searches ``offline_csvs``."""
+    searches = {path.stem: offline_best(path) for path in offline_csvs}
+    optimum = min(float(best["mean_cost"]) for best in searches.values())
     runs: dict[tuple, dict[int, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    aborted: dict[tuple, list[str]] = defaultdict(list)
     with open(windows_csv) as f:
         for row in csv.DictReader(f):
-            runs[(row["experiment"], row["adapter"], int(row["parameters"]))][int(row["run"])].append(row)
+            group = (row["experiment"], row["adapter"], int(row["parameters"]))
+            if row.get("aborted"):
+                aborted[group].append(f"run {row['run']} at block {int(row['last_block']) + 1}")
+            else:
+                runs[group][int(row["run"])].append(row)
 
     def tail(rows: list[dict], blocks: int, end: int | None = None, column: str = "noiseless_cot") -> float:
         """The mean of ``column`` over the ``blocks`` blocks that end ``end`` blocks into the run (default: last)."""
@@ -221,12 +229,15 @@ def solo_tables(windows_csv: Path, offline_csv: Path) -> str:
         return float(np.mean([float(r[column]) for r in rows
                               if end - blocks < int(r["first_block"]) and int(r["last_block"]) <= end]))
 
-    lines = [f"Offline best (examples/solo_knee_offline.py, confirmed over its grounds): CoT {optimum:.4f} at "
-             + ", ".join(f"{n} {float(best[n]):.4g}" for n in SOLO_PARAMETERS if n in best), "",
+    lines = [f"Offline search {name} (examples/solo_knee_offline.py), its best point over 5 grounds: "
+             f"CoT {float(best['mean_cost']):.4f} at "
+             + ", ".join(f"{n} {float(best[n]):.4g}" for n in SOLO_PARAMETERS if n in best)
+             for name, best in searches.items()]
+    lines += [f"The tables' offline best: {optimum:.4f}", "",
              "| experiment | adapter | parameters | runs x blocks | last-100-block CoT (mean +- std over runs) "
              "| change of the runs' mean last-100 CoT over the last 200 blocks | excess over the offline best "
-             "| runs within 5% of it | parameters, last 100 blocks (mean over runs) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| runs within 5% of it | parameters, last 100 blocks (mean over runs) | aborted runs |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     last: dict[tuple, dict[int, float]] = {}
     for group, by_run in runs.items():
         blocks = min(int(rows[-1]["last_block"]) for rows in by_run.values())
@@ -239,8 +250,11 @@ def solo_tables(windows_csv: Path, offline_csv: Path) -> str:
         lines.append(f"| {group[0]} | {group[1]} | {group[2]} | {len(x)} x {blocks} "
                      f"| {x.mean():.3f} +- {(x.std(ddof=1) if x.size > 1 else 0):.3f} "
                      f"| {100 * (x.mean() / before - 1):+.1f}% | {100 * (x.mean() / optimum - 1):+.1f}% "
-                     f"| {int(np.sum(x <= 1.05 * optimum))}/{x.size} | {shown} |")
-    pairs = [(a, b) for a in last for b in last if a[1] == b[1] and a[2] == 4 and b[2] == 5]
+                     f"| {int(np.sum(x <= 1.05 * optimum))}/{x.size} | {shown} "
+                     f"| {', '.join(aborted[group]) if aborted[group] else 'none'} |")
+    # the 4- and 5-parameter experiments of one adapter, named alike (solo-knee-4-cma, solo-knee-5-cma)
+    pairs = [(a, b) for a in last for b in last
+             if a[1] == b[1] and a[2] == 4 and b[2] == 5 and a[0].replace("-4-", "-5-") == b[0]]
     if pairs:
         lines += ["", "| adapter | 5 parameters minus 4, last-100-block CoT, paired over runs (mean, 95% t interval) "
                   "| runs | 5 lower in |", "|---|---|---|---|"]
@@ -271,7 +285,7 @@ if __name__ == "__main__":
         windows = KNEE_DIR / "solo-knee-windows.csv"
         if not windows.is_file():
             parser.error(f"no {windows}: rebuild the store with docs/knee.md's commands, then --export")
-        print(solo_tables(windows, KNEE_DIR / "solo-knee-offline-4.csv"))
+        print(solo_tables(windows, sorted(KNEE_DIR.glob("solo-knee-offline-4*.csv"))))
         raise SystemExit(0)
     if not args.experiments:
         parser.error("give the store's experiment ids (adaptix runs --store STORE lists them)")
@@ -283,7 +297,7 @@ if __name__ == "__main__":
             parser.error(f"no experiment named {missing} in {args.store}")
         if args.export:
             export_windows(store, args.experiments, args.export)
-            print(solo_tables(args.export, args.export.parent / "solo-knee-offline-4.csv"))
+            print(solo_tables(args.export, sorted(args.export.parent.glob("solo-knee-offline-4*.csv"))))
         elif args.steady:
             print(steady_table(store, args.experiments, args.minimum))
         else:

@@ -13,19 +13,23 @@ knee_figures = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(knee_figures)
 
 
-def write_windows(path: Path, runs: dict[tuple[str, int], list[list[float]]]) -> None:
-    """Windows CSV rows: per (adapter, parameters) a list of runs, each its 50-block noiseless means."""
+def write_windows(path: Path, runs: dict[tuple[str, int], list[list[float]]], aborted: int | None = None) -> None:
+    """Windows CSV rows: per (adapter, parameters) a list of runs, each its 50-block noiseless means; and an
+    aborted run of the 5-parameter experiment after ``aborted`` blocks."""
     names = knee_figures.SOLO_PARAMETERS
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=["experiment", "adapter", "parameters", "run", "first_block",
-                                               "last_block", "cot", "noiseless_cot", *names])
+                                               "last_block", "cot", "noiseless_cot", *names, "aborted"])
         writer.writeheader()
         for (adapter, n), by_run in runs.items():
             for run, means in enumerate(by_run):
                 for w, cot in enumerate(means):
-                    writer.writerow({"experiment": f"e{n}", "adapter": adapter, "parameters": n, "run": run,
+                    writer.writerow({"experiment": f"solo-knee-{n}-x", "adapter": adapter, "parameters": n, "run": run,
                                      "first_block": 50 * w + 1, "last_block": 50 * w + 50, "cot": cot,
                                      "noiseless_cot": cot, **{p: (1.0 if i < n else "") for i, p in enumerate(names)}})
+        if aborted:
+            writer.writerow({"experiment": "solo-knee-5-x", "adapter": "trend-spsa", "parameters": 5, "run": 3, "first_block": 1,
+                             "last_block": aborted, "cot": 8.0, "noiseless_cot": 8.0, "aborted": "fell"})
 
 
 def test_the_tables_give_the_convergence_check_the_excess_and_the_paired_interval(tmp_path):
@@ -33,11 +37,16 @@ def test_the_tables_give_the_convergence_check_the_excess_and_the_paired_interva
     offline.write_text("generation,stride_angle,mean_cost\n0,10,2.1\nbest,10,2.0\n")
     flat = [3.0] * 6 + [2.2, 2.2, 2.1, 2.1, 2.0, 2.0]  # blocks 301-400: 2.2, 501-600: 2.0
     write_windows(tmp_path / "w.csv", {("trend-spsa", 4): [flat, flat, flat],
-                                       ("trend-spsa", 5): [[c - d for c in flat] for d in (0.1, 0.2, 0.3)]})
-    text = knee_figures.solo_tables(tmp_path / "w.csv", offline)
-    four = next(line for line in text.splitlines() if line.startswith("| e4 |"))
+                                       ("trend-spsa", 5): [[c - d for c in flat] for d in (0.1, 0.2, 0.3)]},
+                   aborted=40)
+    weaker = tmp_path / "offline-weaker.csv"
+    weaker.write_text("generation,stride_angle,mean_cost\nbest,12,2.3\n")
+    text = knee_figures.solo_tables(tmp_path / "w.csv", [weaker, offline])  # the lower best counts
+    four = next(line for line in text.splitlines() if line.startswith("| solo-knee-4-x |"))
     # 2.0 against 2.2 two hundred blocks earlier: -9.1%; 2.0 is the offline best: +0.0%, 3 of 3 within 5%
-    assert "| 3 x 600 | 2.000 +- 0.000 | -9.1% | +0.0% | 3/3 |" in four
+    assert "| 3 x 600 | 2.000 +- 0.000 | -9.1% | +0.0% | 3/3 |" in four and four.endswith("| none |")
+    five = next(line for line in text.splitlines() if line.startswith("| solo-knee-5-x |"))
+    assert "| 3 x 600 |" in five and five.endswith("| run 3 at block 41 |")  # counted apart, not in the means
     # 5 minus 4 per run: -0.1, -0.2, -0.3; mean -0.2, 95% t half-width 4.303 x 0.1 / sqrt(3) = 0.248
     paired = next(line for line in text.splitlines() if line.startswith("| trend-spsa | -0.200"))
     assert "(-0.448 to +0.048) | 3 (runs 0, 1, 2) | 3/3 |" in paired
@@ -47,6 +56,6 @@ def test_a_clean_checkout_prints_the_committed_tables():
     windows = knee_figures.KNEE_DIR / "solo-knee-windows.csv"
     if not windows.is_file():
         pytest.skip("no committed windows CSV")
-    text = knee_figures.solo_tables(windows, knee_figures.KNEE_DIR / "solo-knee-offline-4.csv")
-    assert "| solo-knee-4-trend | trend-spsa | 4 |" in text and "| solo-knee-5-trend | trend-spsa | 5 |" in text
+    text = knee_figures.solo_tables(windows, sorted(knee_figures.KNEE_DIR.glob("solo-knee-offline-4*.csv")))
+    assert "| solo-knee-4-cma | cma | 4 |" in text and "| solo-knee-5-cma | cma | 5 |" in text
     assert "5 parameters minus 4" in text
