@@ -5,8 +5,9 @@
 
 CMA-ES (pycma), seeded, with a fixed budget of evaluations (``--budget``, whole generations of
 ``--popsize``) over the reactive bound's declared gains (plugins/gaits/reactive.py: theta_td front and
-hind, omega_s, theta_lim, omega_sw), searched in the unit box of their declared bounds from their
-declared initial values; every other parameter (UPed's touchdown pressure P_td among them) at its
+hind, omega_s, theta_lim, omega_sw), searched in the unit box of their declared bounds from
+``START`` (the gains tuned on stage 1's model, which this search on stage 5's model started from; not
+the declared defaults, which are its result) or ``--start``; every other parameter (UPed's touchdown pressure P_td among them) at its
 plant's default. One evaluation is what tests/gaits/test_reactive.py and ``python -m
 adaptix_gaits.survey --gait bound`` measure, on fewer seeds: per seed of ``--seeds`` (default 0-3)
 ``plant.reset(seed)``, one 5-stride block to walk in, then ``--blocks`` counted 5-stride blocks (default
@@ -47,6 +48,9 @@ from adaptix_gaits.reactive import REACTIVE_GAINS
 FALL_LOSS = 10.0
 #: issue 21's speed target for the reactive bound (m/s)
 MIN_VELOCITY_M_S = 0.3
+#: where the search starts (working units): the reactive bound's defaults before stage 5's model was adopted
+START = {"front_touchdown_angle": 6.1, "hind_touchdown_angle": 8.2, "stance_sweep_rate": 256.0,
+         "sweep_limit_angle": 19.8, "swing_rate": 126.0}
 
 
 def bound_point_unit(spec: dict[str, Any]) -> dict[str, Any]:
@@ -92,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default="0,1,2,3", help="the grounds every evaluation walks (comma-separated)")
     p.add_argument("--blocks", type=int, default=2, help="counted 5-stride blocks per seed after the walk-in")
     p.add_argument("--seed", type=int, default=1, help="pycma's seed")
+    p.add_argument("--start", help="working values to start from, NAME=VALUE,... (default: START)")
     p.add_argument("--name", default=None, help="experiment name (default: reactive-bound-search-pop<popsize>)")
     p.add_argument("--resume", action="store_true", help="continue the interrupted search of the same identity")
     p.add_argument("--csv", help="write every evaluation here")
@@ -108,7 +113,10 @@ def main(argv: list[str] | None = None) -> int:
         setup.close()
     lower = np.array([s.lower for s in specs])
     span = np.array([s.upper - s.lower for s in specs])
-    start = (np.array([s.initial for s in specs]) - lower) / span
+    given = {**START, **(dict(item.split("=") for item in args.start.split(",")) if args.start else {})}
+    if set(given) - set(names):
+        p.error(f"--start names {sorted(set(given) - set(names))}, not searched: {names}")
+    start = (np.array([float(given[n]) for n in names]) - lower) / span
 
     def point(u: np.ndarray) -> dict[str, float]:
         """Working values of a unit-box point, rounded so that the store's keys read (1e-3 of a working unit)."""
@@ -151,9 +159,9 @@ def main(argv: list[str] | None = None) -> int:
         store.set_statistics(exp_id, {"best": {n: best[n] for n in names}, "search_cost": best["mean_cost"],
                                       "search_velocity_m_s": best["mean_velocity_m_s"]})
         store.set_status(exp_id, "complete")
-    velocity = best["mean_velocity_m_s"]
-    print(f"best of {len(rows)} evaluations: CoT {best['mean_cost']:.4f} at "
-          f"{velocity if velocity is not None else math.nan:.3f} m/s (seeds {args.seeds}, blocks 2-{args.blocks + 1}) at "
+    cost, velocity = (math.nan if best[k] is None else best[k] for k in ("mean_cost", "mean_velocity_m_s"))
+    print(f"best of {len(rows)} evaluations: CoT {cost:.4f} at {velocity:.3f} m/s "
+          f"(seeds {args.seeds}, blocks 2-{args.blocks + 1}) at "
           + ", ".join(f"{n} {best[n]:g}" for n in names))
     if args.csv:
         Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
