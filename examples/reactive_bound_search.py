@@ -24,22 +24,20 @@ and only the missing ones are computed). ``--csv`` writes every evaluation.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 from pathlib import Path
 from typing import Any
 
-import cma
 import numpy as np
 
-from adaptix.experiments.sweep import point_key
+from adaptix.experiments.offline import SearchBox, cma_search, parse_point, write_rows
 from adaptix.experiments.units import _sweep_setup
 from adaptix.runs.config import RunConfig
-from adaptix.runs.execution import make_executor, run_units
+from adaptix.runs.execution import make_executor
 from adaptix.runs.loop import walk_block
 from adaptix.runs.provenance import run_versions
-from adaptix.runs.resolve import plugin_distributions, resolve
+from adaptix.runs.resolve import plugin_distributions
 from adaptix.runs.store import RunStore
 from adaptix_gaits.reactive import REACTIVE_GAINS
 
@@ -106,54 +104,26 @@ def main(argv: list[str] | None = None) -> int:
     seeds = [int(s) for s in args.seeds.split(",")]
     config = RunConfig(plant="uped", gait="bound", adapt=names, seed=args.seed,
                        plant_settings={"cost_noise_std": 0.0})
-    setup = resolve(config, build_adapter=False)
+    box = SearchBox.of(config, names, decimals=3)  # 1e-3 of a working unit in the store's keys
     try:
-        specs = [setup.all_specs[n] for n in names]
-    finally:
-        setup.close()
-    lower = np.array([s.lower for s in specs])
-    span = np.array([s.upper - s.lower for s in specs])
-    given = {**START, **(dict(item.split("=") for item in args.start.split(",")) if args.start else {})}
-    if set(given) - set(names):
-        p.error(f"--start names {sorted(set(given) - set(names))}, not searched: {names}")
-    start = (np.array([float(given[n]) for n in names]) - lower) / span
-
-    def point(u: np.ndarray) -> dict[str, float]:
-        """Working values of a unit-box point, rounded so that the store's keys read (1e-3 of a working unit)."""
-        return {n: round(float(v), 3) for n, v in zip(names, lower + np.clip(u, 0.0, 1.0) * span)}
+        start = box.unit({**START, **parse_point(args.start)})
+    except ValueError as exc:
+        p.error(f"--start: {exc}")
 
     # no budget in the identity: pycma's proposals do not depend on it, so ``--resume --budget`` extends a search
     identity = {"run": config.model_dump(mode="json"), "search": "cma", "popsize": args.popsize,
                 "sigma": args.sigma, "seeds": seeds, "blocks": args.blocks, "start": dict(zip(names, start.tolist()))}
     name = args.name or f"reactive-bound-search-pop{args.popsize}"
-    rows: list[dict] = []
     Path(args.store).parent.mkdir(parents=True, exist_ok=True)
     with RunStore(Path(args.store)) as store:
         exp_id, resumed = store.open_experiment("search", name, identity, config.seed, resume=args.resume,
                                                 versions=run_versions(plugin_distributions(config)))
         print(f"{'resuming' if resumed else 'new'} experiment {exp_id} ({name}) in {args.store}", file=sys.stderr)
         executor = make_executor("serial")
-        es = cma.CMAEvolutionStrategy(start, args.sigma, {"bounds": [0.0, 1.0], "popsize": args.popsize,
-                                                          "seed": args.seed, "verbose": -9})
-        generation = 0
-        while len(rows) < args.budget:
-            candidates = es.ask()
-            values = [point(u) for u in candidates]
-            units = {f"g{generation:03d}/{i}/{point_key(v)}": {"config": config.model_dump(mode="json"), "point": v,
-                                                                "seeds": seeds, "blocks": args.blocks}
-                     for i, v in enumerate(values)}
-            results = run_units(units, bound_point_unit, executor, store, exp_id)
-            losses = [loss(results[k]) for k in units]
-            es.tell(candidates, losses)
-            for (key, v), value in zip(zip(units, values), losses):
-                r = results[key]
-                rows.append({"generation": generation, **v, "mean_cost": r["mean_cost"],
-                             "mean_velocity_m_s": r["mean_velocity_m_s"], "invalid_blocks": r["invalid_blocks"],
-                             "loss": value})
-            best = min(rows, key=lambda row: row["loss"])
-            print(f"generation {generation}: {len(rows)} evaluations, best loss {best['loss']:.4f} at "
-                  + ", ".join(f"{n} {best[n]:g}" for n in names), file=sys.stderr, flush=True)
-            generation += 1
+        rows = cma_search(store, exp_id, executor, box, start, sigma=args.sigma, popsize=args.popsize,
+                          seed=args.seed, budget=args.budget, unit_fn=bound_point_unit, loss=loss,
+                          unit_spec=lambda v: {"config": config.model_dump(mode="json"), "point": v,
+                                               "seeds": seeds, "blocks": args.blocks})
         executor.shutdown()
         best = min(rows, key=lambda row: row["loss"])
         store.set_statistics(exp_id, {"best": {n: best[n] for n in names}, "search_cost": best["mean_cost"],
@@ -164,11 +134,7 @@ def main(argv: list[str] | None = None) -> int:
           f"(seeds {args.seeds}, blocks 2-{args.blocks + 1}) at "
           + ", ".join(f"{n} {best[n]:g}" for n in names))
     if args.csv:
-        Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
-        with open(args.csv, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(args.csv, rows)
     return 0
 
 

@@ -27,19 +27,16 @@ and is told the stored costs, so it proposes the same points again and computes 
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
-import cma
-import numpy as np
-
+from adaptix.experiments.offline import SearchBox, cma_search, parse_point, write_rows
 from adaptix.experiments.sweep import point_key
 from adaptix.experiments.units import sweep_point_unit
 from adaptix.runs.config import RunConfig
 from adaptix.runs.execution import make_executor, run_units
 from adaptix.runs.provenance import run_versions
-from adaptix.runs.resolve import plugin_distributions, resolve
+from adaptix.runs.resolve import plugin_distributions
 from adaptix.runs.store import RunStore
 
 KNEE_STUDY = ["stride_angle", "step_height", "knee_stiffness", "knee_rest_angle"]
@@ -76,21 +73,12 @@ def main(argv: list[str] | None = None) -> int:
 
     names = args.adapt.split(",")
     config = RunConfig(plant="solo12", adapt=names, seed=args.seed, plant_settings={"cost_noise_std": 0.0})
-    setup = resolve(config, build_adapter=False)
+    box = SearchBox.of(config, names)  # 1e-4 of a working unit in the store's keys
+    given = parse_point(args.start)
     try:
-        specs = [setup.all_specs[n] for n in names]
-    finally:
-        setup.close()
-    lower = np.array([s.lower for s in specs])
-    span = np.array([s.upper - s.lower for s in specs])
-    given = dict(item.split("=") for item in args.start.split(",")) if args.start else {}
-    if set(given) - set(names):
-        p.error(f"--start names {sorted(set(given) - set(names))}, not searched: {names}")
-    start = (np.array([float(given.get(s.name, s.initial)) for s in specs]) - lower) / span
-
-    def point(u: np.ndarray) -> dict[str, float]:
-        """Working values of a unit-box point, rounded so that the store's keys read (1e-4 of a working unit)."""
-        return {n: round(float(v), 4) for n, v in zip(names, lower + np.clip(u, 0.0, 1.0) * span)}
+        start = box.unit(given)
+    except ValueError as exc:
+        p.error(f"--start: {exc}")
 
     def unit(values: dict[str, float], repeats: int) -> dict:
         return {"config": config.model_dump(mode="json"), "point": values, "duration_s": args.duration,
@@ -101,33 +89,16 @@ def main(argv: list[str] | None = None) -> int:
     identity = {"run": config.model_dump(mode="json"), "search": "cma", "popsize": args.popsize,
                 "sigma": args.sigma, "duration_s": args.duration}
     if given:
-        identity["start"] = {n: float(v) for n, v in given.items()}
+        identity["start"] = given
     name = args.name or f"solo-knee-offline-{len(names)}-pop{args.popsize}"
-    rows: list[dict] = []
     with RunStore(Path(args.store)) as store:
         exp_id, resumed = store.open_experiment("search", name, identity, config.seed, resume=args.resume,
                                                 versions=run_versions(plugin_distributions(config)))
         print(f"{'resuming' if resumed else 'new'} experiment {exp_id} ({name}) in {args.store}", file=sys.stderr)
         executor = make_executor("serial")
-        es = cma.CMAEvolutionStrategy(start, args.sigma, {"bounds": [0.0, 1.0], "popsize": args.popsize,
-                                                          "seed": args.seed, "verbose": -9})
-        generation = 0
-        while len(rows) < args.budget:
-            candidates = es.ask()
-            values = [point(u) for u in candidates]
-            units = {f"g{generation:03d}/{i}/{point_key(v)}": unit(v, 1) for i, v in enumerate(values)}
-            results = run_units(units, sweep_point_unit, executor, store, exp_id)
-            losses = [loss(results[k]) for k in units]
-            es.tell(candidates, losses)
-            for (key, v), value in zip(zip(units, values), losses):
-                r = results[key]
-                rows.append({"generation": generation, **v, "mean_cost": r["mean_cost"],
-                             "mean_velocity_m_s": r["mean_velocity_m_s"], "invalid_blocks": r["invalid_blocks"],
-                             "loss": value})
-            best = min(rows, key=lambda row: row["loss"])
-            print(f"generation {generation}: {len(rows)} evaluations, best loss {best['loss']:.4f} at "
-                  + ", ".join(f"{n} {best[n]:g}" for n in names), file=sys.stderr, flush=True)
-            generation += 1
+        rows = cma_search(store, exp_id, executor, box, start, sigma=args.sigma, popsize=args.popsize,
+                          seed=args.seed, budget=args.budget, unit_spec=lambda v: unit(v, 1),
+                          unit_fn=sweep_point_unit, loss=loss)
         best = min(rows, key=lambda row: row["loss"])
         best_point = {n: best[n] for n in names}
         confirm = run_units({f"best/{point_key(best_point)}": unit(best_point, args.confirm_repeats)},
@@ -148,10 +119,7 @@ def main(argv: list[str] | None = None) -> int:
           f"(block std, {confirmed['blocks']} blocks, {confirmed['invalid_blocks']} invalid) at "
           + ", ".join(f"{n} {best_point[n]:g}" for n in names))
     if args.csv:
-        with open(args.csv, "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(args.csv, rows)
     return 0
 
 
