@@ -160,6 +160,11 @@ def refined_sweep(ctx: ExperimentContext, base: RunConfig, scale: Scale, paper: 
     return result
 
 
+def optimum_sweep(coarse: SweepResult, refined: SweepResult | None) -> SweepResult:
+    """The sweep a condition's optimum comes from: the refined window when there is one, else the coarse grid."""
+    return refined if refined is not None and refined.optimum else coarse
+
+
 @dataclass
 class ConditionResult:
     paper: Table2Row
@@ -170,8 +175,8 @@ class ConditionResult:
 
     @property
     def optimum_sweep(self) -> SweepResult:
-        """The sweep the optimum comes from: the refined window when there is one, else the coarse grid."""
-        return self.refined if self.refined is not None and self.refined.optimum else self.sweep
+        """The sweep the optimum comes from (:func:`optimum_sweep`)."""
+        return optimum_sweep(self.sweep, self.refined)
 
     @property
     def optimum(self) -> dict:
@@ -232,7 +237,7 @@ def reproduce(ctx: ExperimentContext, base: RunConfig, scale: Scale, out: Path,
                 if key not in sweeps:
                     sweeps[key] = condition_sweep(ctx, base, scale, paper, *key, label=f"sweep omega {omega:g}")
                     refined[key] = refined_sweep(ctx, base, scale, paper, *key, sweeps[key])
-                best = (refined.get(key) if refined.get(key) is not None else sweeps[key]).optimum
+                best = optimum_sweep(sweeps[key], refined.get(key)).optimum
                 optima.append(best["cost"] if best else math.nan)
             windows = MonteCarloResult(cfg, {}).windows()
             named = {windows[0].label: optima[0], "final": optima[1]}
