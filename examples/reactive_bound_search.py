@@ -32,12 +32,11 @@ from typing import Any
 import numpy as np
 
 from adaptix.experiments.offline import SearchBox, cma_search, parse_point, write_rows
+from adaptix.experiments.runner import open_stored
 from adaptix.experiments.units import _sweep_setup
 from adaptix.runs.config import RunConfig
 from adaptix.runs.execution import make_executor
 from adaptix.runs.loop import walk_block
-from adaptix.runs.provenance import run_versions
-from adaptix.runs.resolve import plugin_distributions
 from adaptix.runs.store import RunStore
 from adaptix_gaits.reactive import REACTIVE_GAINS
 
@@ -116,8 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     name = args.name or f"reactive-bound-search-pop{args.popsize}"
     Path(args.store).parent.mkdir(parents=True, exist_ok=True)
     with RunStore(Path(args.store)) as store:
-        exp_id, resumed = store.open_experiment("search", name, identity, config.seed, resume=args.resume,
-                                                versions=run_versions(plugin_distributions(config)))
+        exp_id, resumed = open_stored(store, "search", name, identity, config, resume=args.resume)
         print(f"{'resuming' if resumed else 'new'} experiment {exp_id} ({name}) in {args.store}", file=sys.stderr)
         executor = make_executor("serial")
         rows = cma_search(store, exp_id, executor, box, start, sigma=args.sigma, popsize=args.popsize,

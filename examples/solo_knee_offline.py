@@ -31,12 +31,11 @@ import sys
 from pathlib import Path
 
 from adaptix.experiments.offline import SearchBox, cma_search, parse_point, write_rows
+from adaptix.experiments.runner import open_stored
 from adaptix.experiments.sweep import point_key
 from adaptix.experiments.units import sweep_point_unit
 from adaptix.runs.config import RunConfig
 from adaptix.runs.execution import make_executor, run_units
-from adaptix.runs.provenance import run_versions
-from adaptix.runs.resolve import plugin_distributions
 from adaptix.runs.store import RunStore
 
 KNEE_STUDY = ["stride_angle", "step_height", "knee_stiffness", "knee_rest_angle"]
@@ -92,8 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         identity["start"] = given
     name = args.name or f"solo-knee-offline-{len(names)}-pop{args.popsize}"
     with RunStore(Path(args.store)) as store:
-        exp_id, resumed = store.open_experiment("search", name, identity, config.seed, resume=args.resume,
-                                                versions=run_versions(plugin_distributions(config)))
+        exp_id, resumed = open_stored(store, "search", name, identity, config, resume=args.resume)
         print(f"{'resuming' if resumed else 'new'} experiment {exp_id} ({name}) in {args.store}", file=sys.stderr)
         executor = make_executor("serial")
         rows = cma_search(store, exp_id, executor, box, start, sigma=args.sigma, popsize=args.popsize,

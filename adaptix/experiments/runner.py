@@ -83,12 +83,20 @@ def check_sweep(axes: Sequence[GridAxis], duration_s: float, repeats: int, warmu
         raise ConfigError(f"--warmup-blocks must be 0 or more, not {warmup_blocks}")
 
 
-def _open(ctx: ExperimentContext, kind: str, name: str, identity: dict, config: RunConfig) -> int:
+def open_stored(store, kind: str, name: str, identity: dict, config: RunConfig, *, resume: bool,
+                allow_version_change: bool = False) -> tuple[int, bool]:
+    """``store.open_experiment`` for an experiment of ``config``'s runs, recording the versions of adaptix and
+    of the plugins they use (``--resume`` refuses another version unless allowed): ``(id, resumed)``."""
     from ..runs.resolve import plugin_distributions
 
-    exp_id, _ = ctx.store.open_experiment(kind, name, identity, config.seed, resume=ctx.resume,
-                                          versions=run_versions(plugin_distributions(config)),
-                                          allow_version_change=ctx.allow_version_change)
+    return store.open_experiment(kind, name, identity, config.seed, resume=resume,
+                                 versions=run_versions(plugin_distributions(config)),
+                                 allow_version_change=allow_version_change)
+
+
+def _open(ctx: ExperimentContext, kind: str, name: str, identity: dict, config: RunConfig) -> int:
+    exp_id, _ = open_stored(ctx.store, kind, name, identity, config, resume=ctx.resume,
+                            allow_version_change=ctx.allow_version_change)
     return exp_id
 
 
