@@ -25,13 +25,22 @@ settling, the change detector) is kept. Added, in the order one iteration runs t
   N degrees of freedom: mean N, standard deviation sqrt(2 N)). ``V > N + velocity_threshold
   sqrt(2 N)`` starts *drift mode* for ``watch_iterations``, but only within ``watch_iterations``
   of a *strong* trend test, ``T > N + drift_threshold sqrt(2 N)``, or of an alarm of the change
-  detector that it takes as a changed plant (a jump). Once on, drift mode is renewed by
-  ``V > velocity_renew N`` (hysteresis: under the suite's drifts V hovers about N, and a lapse
-  costs the drift's lag) and by a significant trend test. The two statistics are nearly one
+  detector that it takes as a changed plant (a jump). While it may start, once the running level
+  has stopped falling for ``drift_quiet`` iterations, every perturbation is at least
+  ``start_perturbation``: the cost difference a slope makes grows with the probe, so 0.025
+  against the floor's 0.01 measures the lag's slope with 2.5 times the signal-to-noise, and the
+  centre keeps up with a drift before drift mode is on (on a cost that does not depend on the
+  parameters the probes' width changes no number the tests see: no false start more). Once on,
+  drift mode is renewed by ``V > velocity_renew N`` (hysteresis: under the suite's drifts V
+  hovers about N, and a lapse costs the drift's lag), V then averaging the centre's whole motion
+  per iteration, its SPSA step plus the fed-forward velocity (``renew_on_motion``: under a drift
+  the velocity carries about half of the motion, and the steps alone let drift mode lapse), and
+  by a significant trend test. The two statistics are nearly one
   (each step is the radius times the clipped u_i), so the velocity test alone cannot keep the
   trend test's false alarms out: with the start gated by a trend test at 3 standard deviations
   (the third version) a cost that does not depend on the parameters started drift mode in 4
-  runs of 10, with 6 standard deviations in 4 runs of 100 (docs/adapters.md). The price: a
+  runs of 10, with 6 standard deviations in 4 runs of 100 (the fourth version; this one, whose
+  velocity test starts at half a standard deviation, in 5.5: docs/adapters.md). The price: a
   slow drift, whose gradient the centre's steps keep small, is found later (mostly by a jump).
 * **in drift mode**: the trust radii are kept in ``[drift_radius_min, drift_radius_max]``
   (Rprop and settling, built for an optimum that stands still, would shrink them under the
@@ -88,8 +97,9 @@ class TrendOptions(TrackingOptions):
                                   "their last renewal")
     velocity_test_rate: float = Field(default=0.05, gt=0, lt=1, description="rate of the velocity test's averages "
                                       "of the centre's steps")
-    velocity_threshold: float = Field(default=1.0, gt=0, description="drift mode starts above N + this x "
-                                      "sqrt(2 N) (the statistic's mean and standard deviation for independent steps)")
+    velocity_threshold: float = Field(default=0.5, gt=0, description="drift mode starts above N + this x "
+                                      "sqrt(2 N) (N and sqrt(2 N): the statistic's mean and standard deviation for "
+                                      "independent steps)")
     velocity_renew: float = Field(default=0.85, gt=0, description="drift mode, once on, is renewed above this x N "
                                   "(hysteresis)")
     velocity_rate: float = Field(default=0.03, ge=0, lt=1, description="rate of the velocity v fed forward in "
@@ -98,7 +108,14 @@ class TrendOptions(TrackingOptions):
     drift_radius_max: float = Field(default=0.03, gt=0, le=1, description="largest trust radius in drift mode")
     drift_perturbation: float = Field(default=0.025, gt=0, le=0.5, description="smallest perturbation in drift "
                                       "mode, once the level has stopped falling")
-    drift_quiet: int = Field(default=3, ge=0, description="iterations without progress before drift_perturbation")
+    drift_quiet: int = Field(default=3, ge=0, description="iterations without progress before drift_perturbation "
+                             "or start_perturbation")
+    start_perturbation: float = Field(default=0.025, ge=0, le=0.5, description="smallest perturbation while drift "
+                                      "mode may start (within watch_iterations of a strong trend test or a jump), once "
+                                      "the level has stopped falling (0: the floor)")
+    renew_on_motion: bool = Field(default=True, description="in drift mode the velocity test averages the centre's "
+                                  "whole motion per iteration, the fed-forward velocity included (False: its SPSA "
+                                  "steps only, as before drift mode)")
     return_memory: int = Field(default=200, ge=0, description="iterations after a significant trend test in which "
                                "an alarm never sends the centre back")
     drift_threshold: float = Field(default=6.0, gt=0, description="drift mode may start only within "
@@ -141,8 +158,12 @@ class TrendSPSA(TrackingSPSA):
     def _probe_floor(self) -> float:
         floor = self._c_floor * self._settle()
         o = self.options
-        if self._drift_left and self._settled >= o.drift_quiet and floor < o.drift_perturbation:
-            return o.drift_perturbation
+        if self._settled >= o.drift_quiet:  # the level has stopped falling: the centre is not descending
+            if self._drift_left and floor < o.drift_perturbation:
+                return o.drift_perturbation
+            if self._start_left and floor < o.start_perturbation:
+                # a drift is suspected: wider probes measure the lag's slope better while the tests decide
+                return o.start_perturbation
         return floor
 
     def _start_drift(self) -> None:
@@ -238,6 +259,7 @@ class TrendSPSA(TrackingSPSA):
         # u_i^2 = z^2 for every i (Delta_i = +-1): one average of it serves every parameter
         self._slope2 += r * (z * z - self._slope2)
         drifting = self._drift_left > 0
+        motion = drifting and o.renew_on_motion  # the velocity test sees the fed-forward velocity too
         low, high = o.drift_radius_min, o.drift_radius_max
         longest = slope_total = path_total = step2 = 0.0
         for i, (di, xi, ri, mi, pi, vi) in enumerate(zip(self._delta, before, rho, slope, path, velocity)):
@@ -261,8 +283,8 @@ class TrendSPSA(TrackingSPSA):
             m = slope[i] = mi + r * (u - mi)
             slope_total += m * m
             path_total += pi * pi  # the velocity test reads the averages before this step
-            path[i] = pi + b * (step - pi)
             vi = velocity[i] = vi + bv * (step - vi)
+            path[i] = pi + b * ((step + vi if motion else step) - pi)
             if drifting:  # drift mode: radii kept in [low, high], the velocity fed forward
                 ri = rho[i]
                 rho[i] = high if ri > high else (low if ri < low else ri)

@@ -1,5 +1,6 @@
 """trend-spsa: drift mode under a drifting optimum and not on pure noise (a flat cost starts it in
-under 5 % of runs), outlier blocks kept out of the scale and the change detector, the probe floor per
+under 5 % of runs), the fifth version's wider probes while a drift is suspected and renewal on the
+centre's whole motion (a drift followed closer, drift mode kept on), outlier blocks kept out of the scale and the change detector, the probe floor per
 dimension and a valley-8 run that reaches 5 %, invariance to the cost's units, resume and
 pickling mid-iteration and in drift mode, bounds in 8 parameters (seeded runs on the
 landscape plants: numbers, not timing)."""
@@ -15,6 +16,7 @@ from adaptix.adapters.trend import TrendSPSA
 from adaptix.landscape import LandscapePlant
 from adaptix.landscape_suite import SUITE_OPTIMA, DriftingLandscapePlant, OutlierLandscapePlant, Valley8Plant, ValleyPlant
 from adaptix.parameters import ParameterSpace
+from adaptix.runs.loop import derived_seed
 
 
 def drive(adapter, plant, blocks, scale=1.0, offset=0.0, seed=0, start=0):
@@ -57,7 +59,7 @@ def test_a_drifting_optimum_starts_drift_mode_that_keeps_the_centre_up_with_it()
         _, plain = on_plant("tracking-spsa", DriftingLandscapePlant(), 300, seed)
         plain_tails.append(plain[-100:].mean() / optimum - 1)
     assert sum(d >= 1 for d in drifts) >= 7  # drift mode in 7 runs of 8 (seed 1 never finds it)
-    # over the last 100 blocks 1.2 % above the moving optimum on average (tracking-spsa: 3.5 %), no run above 3 %
+    # over the last 100 blocks 1.28 % above the moving optimum on average (tracking-spsa: 3.5 %), no run above 3 %
     assert np.mean(tails) < 0.0135 and max(tails) < 0.03
     assert np.mean(tails) < np.mean(plain_tails) - 0.02
 
@@ -76,7 +78,7 @@ def test_in_drift_mode_the_radii_are_kept_between_their_bounds():
             assert all(a.options.drift_radius_min <= r <= a.options.drift_radius_max for r in a._rho)
             if a._settled >= a.options.drift_quiet:  # the level has stopped falling: wide probes
                 assert a._probe_floor() == a.options.drift_perturbation
-    assert drifting > 60  # of 150 iterations (67: drift mode from block 166 on)
+    assert drifting > 60  # of 150 iterations (67: drift mode from block 167 on)
 
 
 def test_drift_mode_is_the_rule_under_a_drift_and_the_exception_where_the_optimum_stands_still():
@@ -92,11 +94,11 @@ def test_drift_mode_is_the_rule_under_a_drift_and_the_exception_where_the_optimu
 
     drifting = [share_in_drift_mode(DriftingLandscapePlant(), seed) for seed in range(8)]
     still = [share_in_drift_mode(LandscapePlant(), seed) for seed in range(8)]
-    # found late (on for 56 % of the last 100 blocks on average), but in 7 runs of 8, and once on it stays
+    # found late (on for 76 % of the last 100 blocks on average), but in 7 runs of 8, and once on it stays
     assert sum(share > 0.2 for share in drifting) >= 7 and np.mean(drifting) > 0.5
     assert max(still) == 0.0  # standing still: never in drift mode over the last 100 blocks
     # hysteresis: renewed only by the trend test (never by the velocity test), drift mode lapses under the
-    # drift (on for 45 % of the last 100 blocks on average over these seeds)
+    # drift (on for 44 % of the last 100 blocks on average over these seeds)
     lapsing = [share_in_drift_mode(DriftingLandscapePlant(), seed, velocity_renew=100.0) for seed in range(8)]
     assert np.mean(lapsing) < np.mean(drifting) - 0.05
 
@@ -118,7 +120,8 @@ def test_a_flat_cost_starts_no_drift_mode_in_95_percent_of_runs():
             a.ask()
             a.tell(0.25 + plant.measurement_noise())
         started += a.drifts > 0
-    # 8 of 200 (the third version, drift mode started by a trend test at 3 standard deviations: 38 %)
+    # 9 of 200 (the fourth version, its velocity test at one standard deviation: 8; the third, drift mode
+    # started by a trend test at 3 standard deviations: 38 %)
     assert started <= 10
 
 
@@ -164,6 +167,42 @@ def test_the_robust_scale_lowers_the_regret_under_heavy_tails_and_outliers():
     assert np.median(robust) < np.median(plain) and np.sum(robust < plain) >= 7
 
 
+def test_wider_probes_while_a_drift_is_suspected_and_renewal_on_the_whole_motion_follow_a_drift_closer():
+    fourth = {"start_perturbation": 0.0, "renew_on_motion": False, "velocity_threshold": 1.0}
+    a = make(DriftingLandscapePlant())
+    a._start_left, a._settled = 5, 0  # drift mode may start (a strong trend test), the level still falling
+    assert a._probe_floor() == 0.01  # a descent keeps the floor's probes
+    a._settled = a.options.drift_quiet  # the level has stopped falling: wide probes before drift mode
+    assert a._probe_floor() == a.options.start_perturbation == 0.025
+    a._start_left = 0
+    assert a._probe_floor() == pytest.approx(0.01 * 100 / 103)  # no drift suspected: the floor, settling
+
+    def tracking(options):
+        """Median excess over the last 100 blocks and mean share of them in drift mode, runs 0-29 of
+        adaptix compare's default seed on the linear drift."""
+        tails, held = [], []
+        for k in range(30):
+            seed = derived_seed(1, 7_000_003, k)
+            plant = DriftingLandscapePlant()
+            plant.reset(seed)
+            a = make(plant, seed=seed, **options)
+            costs, on = [], []
+            for b in range(300):
+                v = a.ask()
+                costs.append(plant.working_cost(v, b))
+                a.tell(costs[-1] + plant.measurement_noise())
+                on.append(a._drift_left > 0)
+            tails.append(np.mean(costs[-100:]) / SUITE_OPTIMA["landscape-drift"] - 1)
+            held.append(np.mean(on[-100:]))
+        return np.median(tails), np.mean(held)
+
+    fifth, fifth_held = tracking({})
+    old, _ = tracking(fourth)
+    _, steps_held = tracking({"renew_on_motion": False})
+    assert fifth < 0.0115 and old > 0.014  # 1.08 % against the fourth version's 1.45 %
+    assert fifth_held > steps_held + 0.08  # on for 81 % of the last 100 blocks, renewed on the steps alone 69 %
+
+
 def test_probe_floor_grows_with_the_number_of_parameters():
     floors = {n: make(plant)._probe_floor() for n, plant in ((2, DriftingLandscapePlant()), (4, ValleyPlant()),
                                                             (8, Valley8Plant()))}
@@ -172,7 +211,7 @@ def test_probe_floor_grows_with_the_number_of_parameters():
 
 
 def test_valley_8_reaches_five_percent():
-    # seed 2 (a run of the benchmark's kind): within 5 % of f* from block 146, 2.0 % over the last 100 blocks
+    # seed 2 (a run of the benchmark's kind): within 5 % of f* from block 154, 2.0 % over the last 100 blocks
     a, costs = on_plant("trend-spsa", Valley8Plant(), 600, 2)
     window = np.convolve(costs, np.ones(10) / 10, mode="valid")
     assert np.argmax(window <= 1.05 * SUITE_OPTIMA["valley-8"]) < 200
@@ -219,8 +258,8 @@ def test_eight_parameters_inside_the_bounds_and_down_the_valley():
 
 def test_defaults_and_bad_options():
     a = make(DriftingLandscapePlant())
-    assert a.options.velocity_renew == 0.85
-    assert a.options.z_max == 1.5 and a.options.watch_iterations == 40 and a.options.velocity_threshold == 1.0
+    assert a.options.velocity_renew == 0.85 and a.options.start_perturbation == 0.025 and a.options.renew_on_motion
+    assert a.options.z_max == 1.5 and a.options.watch_iterations == 40 and a.options.velocity_threshold == 0.5
     assert a.options.drift_threshold == 6.0 and a.options.outlier_bound == 2.5
     with pytest.raises(ValueError):
         make(DriftingLandscapePlant(), trend_rate=1.0)
