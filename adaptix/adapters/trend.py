@@ -28,15 +28,16 @@ settling, the change detector) is kept. Added, in the order one iteration runs t
   detector that it takes as a changed plant (a jump). While it may start, once the running level
   has stopped falling for ``drift_quiet`` iterations, every perturbation is at least
   ``start_perturbation``: the cost difference a slope makes grows with the probe, so 0.025
-  against the floor's 0.01 measures the lag's slope with 2.5 times the signal-to-noise, and the
-  centre keeps up with a drift before drift mode is on (on a cost that does not depend on the
-  parameters the probes' width changes no number the tests see: no false start more). Once on,
-  drift mode is renewed by ``V > velocity_renew N`` (hysteresis: under the suite's drifts V
-  hovers about N, and a lapse costs the drift's lag), V then averaging the centre's whole motion
-  per iteration, its SPSA step plus the fed-forward velocity (``renew_on_motion``: under a drift
-  the velocity carries about half of the motion, and the steps alone let drift mode lapse), and
-  by a significant trend test. The two statistics are nearly one
-  (each step is the radius times the clipped u_i), so the velocity test alone cannot keep the
+  against the floor's 0.01 (N <= 2) measures the lag's slope with 2.5 times the
+  signal-to-noise, and the centre keeps up with a drift before drift mode is on (on a cost that
+  does not depend on the parameters the probes' width changes no number the tests see: no
+  false start more). Once on, drift mode is renewed by ``V > velocity_renew N`` (hysteresis:
+  under the suite's drifts V hovers about N, and a lapse costs the drift's lag), V then
+  averaging the centre's whole motion per iteration, its SPSA step plus the fed-forward
+  velocity (``renew_on_motion``: under a drift the velocity carries about half of the motion,
+  and the steps alone let drift mode lapse), and by a significant trend test. The two
+  statistics are nearly one (each step is the radius times the clipped u_i), so the velocity
+  test alone cannot keep the
   trend test's false alarms out: with the start gated by a trend test at 3 standard deviations
   (the third version) a cost that does not depend on the parameters started drift mode in 4
   runs of 10, with 6 standard deviations in 4 runs of 100 (the fourth version; this one, whose
