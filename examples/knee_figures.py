@@ -17,9 +17,9 @@ convergence check (the change of the runs' mean last-100-block CoT over the last
 
 Without a store it prints section 6's convergence tables of the Solo-12 knee study (issue 21.4) from
 the CSVs committed under docs/knee/: ``solo-knee-windows.csv`` (every run's 50-block means of the CoT
-and of the parameters, written from the run store by ``--export``) and ``solo-knee-offline-4.csv``
-and the other ``solo-knee-offline-4*.csv``: examples/solo_knee_offline.py's searches, whose lowest
-confirmed best point the runs are measured against).
+and of the parameters, written from the run store by ``--export``) and the ``solo-knee-offline-4*.csv``
+(examples/solo_knee_offline.py's searches: the offline table, and their lowest confirmed best point,
+which the runs are measured against).
 docs/knee.md gives the commands that rebuild the store those CSVs come from.
 """
 
@@ -208,6 +208,26 @@ def offline_best(path: Path) -> dict[str, str]:
         return next(row for row in csv.DictReader(f) if row["generation"] == "best")
 
 
+def offline_table(offline_csvs: list[Path]) -> str:
+    """examples/solo_knee_offline.py's searches: their evaluations, the lowest loss among them (on the one
+    ground the search ran on) and the best point measured again over 5 grounds; bold the lowest of those."""
+    lines = ["| search (docs/knee/) | evaluations | best on its ground | best over 5 grounds "
+             "| at r (deg), step (cm), k (N m/rad), rest (deg) |", "|---|---|---|---|---|"]
+    searches = {}
+    for path in offline_csvs:
+        with open(path) as f:
+            searches[path.stem] = list(csv.DictReader(f))
+    bests = {name: next(r for r in rows if r["generation"] == "best") for name, rows in searches.items()}
+    lowest = min(float(best["mean_cost"]) for best in bests.values())
+    for name, rows in searches.items():
+        best, loss = bests[name], min(float(r["loss"]) for r in rows if r["generation"] != "best")
+        figure = f"{float(best['mean_cost']):.3f}"
+        lines.append(f"| {name} | {len(rows) - 1} | {loss:.3f} "
+                     f"| {f'**{figure}**' if float(best['mean_cost']) == lowest else figure} "
+                     f"| {', '.join(f'{float(best[n]):#.3g}' for n in SOLO_PARAMETERS if n in best)} |")
+    return "\n".join(lines)
+
+
 def solo_tables(windows_csv: Path, offline_csvs: list[Path]) -> str:
     """Section 6's convergence table per (experiment, adapter) and the paired 4- vs 5-parameter differences,
     against the lowest confirmed best of the offline searches ``offline_csvs``."""
@@ -229,11 +249,7 @@ def solo_tables(windows_csv: Path, offline_csvs: list[Path]) -> str:
         return float(np.mean([float(r[column]) for r in rows
                               if end - blocks < int(r["first_block"]) and int(r["last_block"]) <= end]))
 
-    lines = [f"Offline search {name} (examples/solo_knee_offline.py), its best point over 5 grounds: "
-             f"CoT {float(best['mean_cost']):.4f} at "
-             + ", ".join(f"{n} {float(best[n]):.4g}" for n in SOLO_PARAMETERS if n in best)
-             for name, best in searches.items()]
-    lines += [f"The tables' offline best: {optimum:.4f}", "",
+    lines = [offline_table(offline_csvs), "", f"The tables' offline best: {optimum:.4f}", "",
              "| experiment | adapter | parameters | runs x blocks | last-100-block CoT (mean +- std over runs) "
              "| change of the runs' mean last-100 CoT over the last 200 blocks | excess over the offline best "
              "| runs within 5% of it | parameters, last 100 blocks (mean over runs) | aborted runs |",
