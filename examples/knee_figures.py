@@ -313,7 +313,10 @@ if __name__ == "__main__":
             parser.error(f"no experiment named {missing} in {args.store}")
         if args.export:
             export_windows(store, args.experiments, args.export)
-            print(solo_tables(args.export, sorted(args.export.parent.glob("solo-knee-offline-4*.csv"))))
+            # the searches beside the exported CSV, else the committed ones
+            offline = (sorted(args.export.parent.glob("solo-knee-offline-4*.csv"))
+                       or sorted(KNEE_DIR.glob("solo-knee-offline-4*.csv")))
+            print(solo_tables(args.export, offline))
         elif args.steady:
             print(steady_table(store, args.experiments, args.minimum))
         else:
