@@ -1,10 +1,11 @@
 """The Monte Carlo tables and figures of docs/knee.md, from a run store or from the committed CSVs.
 
     python examples/knee_figures.py                    # section 6's Solo-12 convergence tables, from docs/knee/
-    python examples/knee_figures.py --export docs/knee/solo-knee-windows.csv adaptix-runs/knee/solo-knee.db 4 5 6
+    python examples/knee_figures.py --export docs/knee/solo-knee-windows.csv adaptix-runs/knee/solo-knee.db \\
+        solo-knee-4-cma solo-knee-5-cma solo-knee-4-trend solo-knee-4-peers   # names or ids: what the CSV holds
     python examples/knee_figures.py knee.db 2 3 4      # experiment ids (``adaptix runs`` lists them)
     python examples/knee_figures.py --minimum 2.77 solo-knee.db 2 3 4   # another robot's sweep minimum
-    python examples/knee_figures.py --steady --figure docs/images/solo12-knee-mc.png knee.db 1 3 5
+    python examples/knee_figures.py --steady --minimum 2.0153 --figure docs/images/solo12-knee-mc.png knee.db 1 3 6
 
 The first experiment is the reference (the 2-parameter runs): the others are compared with it
 seed by seed (the runs of two experiments with the same config seed have the same run seeds),
