@@ -1,4 +1,5 @@
-"""The trot tables of docs/solo12.md, "What it does", from the CSVs committed under docs/solo12/.
+"""The trot tables of docs/solo12.md, "What it does", and its gaits' online runs on the datasheet drive
+("Gaits that balance"), from the CSVs committed under docs/solo12/.
 
     python examples/solo12_figures.py                  # the tables, from docs/solo12/*.csv (no store needed)
     python examples/solo12_figures.py --export run-datasheet=runs.db:1 montecarlo-datasheet=mc.db:1 \\
@@ -10,8 +11,9 @@ The tables are those of one ``adaptix run --plant solo12 --seed 1`` per drive, o
 from the stores those commands filled, one CSV per experiment, ``NAME.csv``: a run's or a Monte Carlo's
 told blocks (the cost the adapter was told, speed, swing-contact share, the parameters, the invalid attempts
 before the block's valid one and, for a single run, Eq. 5's three powers summed over the twelve motors), a
-sweep's points as ``adaptix sweep`` stores them. An experiment's name says its kind and its drive:
-``run-``, ``montecarlo-`` or ``sweep-``, then ``datasheet`` or ``ideal``.
+sweep's points as ``adaptix sweep`` stores them, an online gait run's every attempt (the invalid ones with
+their reason). An experiment's name says its kind: ``run-``, ``montecarlo-`` or ``sweep-`` and then its
+drive, ``datasheet`` or ``ideal``; or ``online-`` and then the gait and its settings (``online-bound-210``).
 """
 
 from __future__ import annotations
@@ -43,13 +45,19 @@ def _cell(value) -> str:
 
 
 def _rows(store: RunStore, name: str, exp_id: int) -> list[dict]:
-    """One experiment's rows for its CSV: a sweep's points, or every run's told blocks in order."""
+    """One experiment's rows for its CSV: a sweep's points, an online gait run's every attempt, or every run's
+    told blocks in order."""
     rows = []
     for key, result in sorted(store.results(exp_id).items()):
         if name.startswith("sweep-"):
             rows.append({**result["point"], **{c: result[c] for c in SWEEP_COLUMNS}})
             continue
         run = int(key.rsplit("=", 1)[1]) if "=" in key else 0  # a single run's one unit has no run index
+        if name.startswith("online-"):  # every attempt, the invalid ones with their reason
+            rows += [{"block": r.block, "attempt": r.attempt, "valid": int(r.valid), "invalid_reason": r.invalid_reason,
+                      "cost": r.told_cost, "mean_velocity_m_s": r.mean_velocity_m_s, **r.values}
+                     for r in store.block_rows(exp_id, key)]
+            continue
         invalid = 0
         for row in store.block_rows(exp_id, key):
             if not row.valid:
@@ -161,15 +169,51 @@ def sweep_table(paths: list[Path]) -> str:
     return "\n".join(lines)
 
 
+def online_table(paths: list[Path]) -> str:
+    """The gaits' online runs: where a run aborted (its last block never walked: the retry policy gave up),
+    its invalid attempts by reason in the order they first came, the CoT's fall and the speed at the end."""
+    lines = ["| run | aborted at block | invalid attempts | CoT, first 20 blocks -> last 100 | speed, last 50 (m/s) |",
+             "|---|---|---|---|---|"]
+    for path in paths:
+        with open(path) as f:
+            attempts = list(csv.DictReader(f))
+        told = [a for a in attempts if a["valid"] == "1"]
+        reasons: dict[str, int] = {}
+        for a in attempts:
+            if a["valid"] != "1":
+                # the kind only: "did not walk: -0.21 m/s, below ...", "trunk tilted beyond 40.0 deg"
+                reason = a["invalid_reason"].split(":")[0].split(" beyond")[0]
+                reasons[reason] = reasons.get(reason, 0) + 1
+        invalid = sum(reasons.values())
+        aborted = attempts[-1]["valid"] != "1"
+        shown = ", ".join(f"{reason} {n}" for reason, n in reasons.items())
+        if aborted:
+            shown += f"; the abort at a knee rest angle of {float(attempts[-1]['knee_rest_angle']):.0f} deg"
+        costs = [float(a["cost"]) for a in told]
+        first, last = np.mean(costs[:20]), np.mean(costs[-LAST:])
+        if len(told) <= 20:
+            cot = f"{first:.2f} over its {len(told)} blocks"
+        elif len(told) < 20 + LAST:  # the two windows overlap
+            cot = f"{first:.2f} -> {last:.2f} over its {len(told)} blocks"
+        else:
+            cot = f"{first:.2f} -> {last:.2f} ({100 * (last / first - 1):+.0f}%)"
+        speed = np.mean([float(a["mean_velocity_m_s"]) for a in told[-50:]])
+        lines.append(f"| {path.stem} | {int(attempts[-1]['block']) if aborted else f'- ({len(told)} blocks)'} "
+                     f"| {invalid} of {len(attempts)}{f' ({shown})' if shown else ''} | {cot} | {speed:.2f} |")
+    return "\n".join(lines)
+
+
 def tables(directory: Path) -> str:
-    """Every table of the CSVs in ``directory``: the single runs', each Monte Carlo's, the sweeps'.
-    The datasheet drive, the default, comes first in each."""
+    """Every table of the CSVs in ``directory``: the single runs', each Monte Carlo's, the sweeps', the online
+    gait runs'. The datasheet drive, the default, comes first in each."""
     def csvs(kind: str) -> list[Path]:
         return sorted(directory.glob(f"{kind}-*.csv"), key=lambda p: (not p.stem.endswith("-datasheet"), p.stem))
 
     parts = [run_table({p.stem: _read_runs(p)[0] for p in csvs("run")})]
     parts += [f"{p.stem}:\n\n{montecarlo_table(_read_runs(p))}" for p in csvs("montecarlo")]
     parts.append(sweep_table(csvs("sweep")))
+    if csvs("online"):
+        parts.append(online_table(csvs("online")))
     return "\n\n".join(parts)
 
 

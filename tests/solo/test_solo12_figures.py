@@ -50,9 +50,30 @@ def test_a_stored_monte_carlo_and_sweep_give_their_tables(tmp_path):
     assert "| 60 deg | 2.00 (0.40; 1 invalid block) |" in text and "| 80 deg | **3.00** (0.40) |" in text
 
 
+def test_an_online_run_that_aborts_and_one_that_does_not(tmp_path):
+    header = "block,attempt,valid,invalid_reason,cost,mean_velocity_m_s,knee_rest_angle\n"
+    # 30 blocks at CoT 3 then 2 (one retried), then block 31 fails four times in a row: the abort
+    (tmp_path / "online-a.csv").write_text(header + "".join(
+        f"{b},0,1,,{3.0 if b <= 20 else 2.0},0.3,50\n" if b != 5 else "5,0,0,trunk tilted beyond 40.0 deg,nan,nan,50\n"
+        "5,1,1,,3.0,0.3,50\n" for b in range(1, 31)) + "".join(
+        f"31,{a},0,\"did not walk: 0.01 m/s, below min_forward_velocity_m_s = 0.05 m/s\",nan,nan,61.6\n"
+        for a in range(4)))
+    (tmp_path / "online-b.csv").write_text(header + "".join(f"{b},0,1,,{4.0 if b <= 100 else 3.0},0.4,50\n"
+                                                           for b in range(1, 201)))
+    text = solo12_figures.online_table(sorted(tmp_path.glob("online-*.csv")))
+    # first 20: 3.0; the last 100 are all 30 blocks: (20 x 3 + 10 x 2) / 30 = 2.67
+    assert ("| online-a | 31 | 5 of 35 (trunk tilted 1, did not walk 4; the abort at a knee rest angle of 62 deg) "
+            "| 3.00 -> 2.67 over its 30 blocks | 0.30 |") in text
+    assert "| online-b | - (200 blocks) | 0 of 200 | 4.00 -> 3.00 (-25%) | 0.40 |" in text
+
+
 def test_the_docs_tables_are_what_the_committed_csvs_print():
     doc = markdown_tables((ROOT / "docs" / "solo12.md").read_text())
-    printed = markdown_tables(solo12_figures.tables(solo12_figures.SOLO12_DIR))
+    *printed, online = markdown_tables(solo12_figures.tables(solo12_figures.SOLO12_DIR))
     assert len(printed) == 4  # the single runs, two Monte Carlos, the sweeps
     missing = [table for table in printed if table not in doc]
     assert not missing, "docs/solo12.md no longer shows these tables as examples/solo12_figures.py prints them"
+    # the online runs' table: the doc's rows name the run by its command, the script by its CSV
+    def figures(table: str) -> set[str]:
+        return {line.split(" | ", 1)[1] for line in table.splitlines()[2:]}
+    assert any(figures(online) <= figures(table) for table in doc if table.startswith(online.splitlines()[0]))
