@@ -36,6 +36,8 @@ EQ5 = ("eq5_joule_w", "eq5_positive_mechanical_w", "eq5_negative_mechanical_w")
 SWEEP_COLUMNS = ("mean_cost", "cost_std", "blocks", "invalid_blocks", "mean_velocity_m_s")
 #: decimals a parameter is shown with: 0.1 deg and 0.1 N m/rad are below one step c, 0.01 cm a twentieth of one
 DECIMALS = {"stride_angle": 1, "knee_stiffness": 1, "knee_rest_angle": 1, "step_height": 2}
+#: the same in the Monte Carlo table's one column of four final values: the rest angle in whole deg
+FINAL_DECIMALS = {"stride_angle": 1, "knee_stiffness": 1, "knee_rest_angle": 0, "step_height": 1}
 LAST = 100  # the blocks a run's final level is the mean of
 STEADY = (201, 300)  # the Monte Carlo's steady-state window (Sec. 4.1.3), 1-based and inclusive
 
@@ -125,8 +127,7 @@ def montecarlo_table(by_run: dict[int, list[dict[str, float]]]) -> str:
     for run, blocks in sorted(by_run.items()):
         last = blocks[-LAST:]
         invalid = int(sum(b["invalid_attempts"] for b in blocks))
-        final = ", ".join(f"{blocks[-1][p]:.{DECIMALS[p] - (p == 'knee_rest_angle') - (p == 'step_height')}f} {unit}"
-                          for p, unit in PARAMETERS.items())  # a column of four: the rest angle in whole deg
+        final = ", ".join(f"{blocks[-1][p]:.{FINAL_DECIMALS[p]}f} {unit}" for p, unit in PARAMETERS.items())
         lines.append(f"| {run} | {blocks[0]['cost']:.2f} | {_mean(last, 'cost'):.2f} "
                      f"| {blocks[0]['mean_velocity_m_s']:.2f} -> {_mean(last, 'mean_velocity_m_s'):.2f} "
                      f"| {blocks[0]['swing_contact_share']:.2f} -> {_mean(last, 'swing_contact_share'):.2f} "
@@ -136,7 +137,7 @@ def montecarlo_table(by_run: dict[int, list[dict[str, float]]]) -> str:
     steady = {c: steady_state(s, *STEADY) for c, s in series.items()}
     lines.append("")
     lines.append(f"Steady state (Sec. 4.1.3 statistics, blocks {STEADY[0]}-{STEADY[1]}): "
-                 + ", ".join(f"{c.replace('_', ' ')} {s.mean:.{2 if c == 'cost' else 1}f} +- "
+                 + ", ".join(f"{'CoT' if c == 'cost' else c.replace('_', ' ')} {s.mean:.{2 if c == 'cost' else 1}f} +- "
                              f"{s.std:.{2 if c == 'cost' else 1}f}{' ' + PARAMETERS[c] if c in PARAMETERS else ''}"
                              for c, s in steady.items()))
     return "\n".join(lines)

@@ -46,7 +46,7 @@ def test_a_stored_monte_carlo_and_sweep_give_their_tables(tmp_path):
     assert "| 1 | 3.00 | 3.00 |" in text
     # blocks 201-300: the mean over both runs 2.55; the std the root of the mean per-run variance,
     # sqrt((0.01 x 100/99 + 0) / 2) = 0.071
-    assert "blocks 201-300): cost 2.55 +- 0.07, stride angle 10.0 +- 0.0 deg" in text
+    assert "blocks 201-300): CoT 2.55 +- 0.07, stride angle 10.0 +- 0.0 deg" in text
     assert "| 60 deg | 2.00 (0.40; 1 invalid block) |" in text and "| 80 deg | **3.00** (0.40) |" in text
 
 
