@@ -118,9 +118,9 @@ def test_stance_ends_at_a_sensed_liftoff_after_the_debounce_or_at_the_sweep_limi
 
 def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_contact():
     """Seed 0, noiseless: a block of walking in, then two 5-stride blocks (docs/gaits.md, "The reactive bound").
-    The default gains, examples/reactive_bound_search.py's best on stage 5's identified model, walk them at
-    0.796 and 0.780 m/s and CoT 0.358 and 0.361 (measured), within issue 21's targets (>= 0.3 m/s, CoT at most
-    twice the trot's best, 2 x 0.2348 = 0.470)."""
+    The default gains, examples/reactive_bound_search.py's best on stage 6's identified model, walk them at
+    0.844 and 0.889 m/s and CoT 0.484 and 0.478 (measured), within issue 21's targets (>= 0.3 m/s, CoT at most
+    twice the trot's best, 2 x 0.2442 = 0.488)."""
     from adaptix.metrics import ElectricalCoT
     from adaptix_uped.plant import UPedPlant
 
@@ -133,8 +133,8 @@ def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_cont
     records = [plant.run_block(gait, values, 5) for _ in range(3)]
     assert all(r.valid for r in records), [r.invalid_reason for r in records]
     for record in records[1:]:
-        assert 0.75 < record.mean_forward_velocity_m_s < 0.85
-        assert 0.34 < ElectricalCoT().compute(record) < 0.38
+        assert 0.8 < record.mean_forward_velocity_m_s < 0.95
+        assert 0.45 < ElectricalCoT().compute(record) < 2 * 0.2442
     swing, (_, _, contact, *_) = walked[-1]
     front, hind = swing[:, 0], swing[:, 2]
     assert (swing[:, 1] == front).all() and (swing[:, 3] == hind).all()  # a pair shares its phase
@@ -143,13 +143,13 @@ def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_cont
     assert len(touchdowns) >= 4 and len(liftoffs) >= 4  # it bounds: the phases switch every stride
     # each stance began on a sensed contact (the sample before: the contact the loop read)
     assert contact[touchdowns - 1, 0].all() or contact[touchdowns - 1, 1].all()
-    # the sweep reaches theta_lim (theta_lim - theta_td) / omega_s = 9.8 deg / 205 deg/s = 48 ms after touchdown;
+    # the sweep reaches theta_lim (theta_lim - theta_td) / omega_s = 10.4 deg / 348 deg/s = 30 ms after touchdown;
     # the hind pair is then in the air, so the front pair holds the limit (the waiting rule) until its feet leave
     # the ground: every flight began on a sensed lift-off (the pair 10 ms out of contact) with the hind pair in
-    # the air, after stances of 90-96 ms (measured), the trunk then airborne
+    # the air, after stances of 69-74 ms (measured), the trunk then airborne
     stances = [int(liftoffs[liftoffs > k][0] - k) for k in touchdowns if (liftoffs > k).any()]
     full_sweep = (values["sweep_limit_angle"] - values["front_touchdown_angle"]) / values["stance_sweep_rate"] / 1e-3
-    assert stances and all(full_sweep + 30 <= n <= 2 * full_sweep + 10 for n in stances), (stances, full_sweep)
+    assert stances and all(full_sweep + 30 <= n <= full_sweep + 50 for n in stances), (stances, full_sweep)
     sensed = np.array([not contact[k - 10:k, 0:2].any() for k in liftoffs])  # the contacts the loop read
     assert sensed.all() and hind[liftoffs].all()
 

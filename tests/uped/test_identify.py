@@ -94,14 +94,14 @@ def test_a_condition_that_never_walks_scores_the_penalty(monkeypatch):
 
 
 def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prior():
-    """uped.toml and the settings ship stage 5's best candidate (docs/identify/stage5); stage 1 starts from
+    """uped.toml and the settings ship stage 6's best candidate (docs/identify/stage6); stage 1 starts from
     PRIOR, and stage 2 from stage 1's best, written out in identify.STAGE1_BEST."""
     import json
     from pathlib import Path
 
     docs = Path(__file__).parents[2] / "docs" / "identify"
-    best = json.loads((docs / "stage5" / "identify-best.json").read_text())
-    stage = identify.STAGES[5]
+    best = json.loads((docs / "stage6" / "identify-best.json").read_text())
+    stage = identify.STAGES[6]
     for unknown, shipped, identified in zip(stage.unknowns, current_theta(stage.unknowns), best["theta"], strict=True):
         # uped.toml and the settings hold 6 significant figures of the candidate
         assert unknown.value(shipped) == pytest.approx(unknown.value(identified), rel=1e-5), unknown.name
@@ -130,7 +130,8 @@ def test_stages_1_to_4_state_the_model_they_ran_on():
         assert settings["drive_gear_efficiency_driving"] == 1.0 and settings["mass_scale"] == {}
         model = UPedSettings(**settings)
         assert model.kernel_figures()[4] == float("inf") and model.reflected_inertia_kg_m2(51.0) == 0.0
-    assert identify.STAGES[5].ran_on == {}  # stage 5 states its whole model in its unknowns and structure
+    for n in (5, 6, 7):  # these state their whole model in their unknowns and structure
+        assert identify.STAGES[n].ran_on == {}
 
 
 def _shape_sweep(cost):
@@ -225,8 +226,11 @@ def test_stages_toml_keeps_every_stored_experiment_and_candidate_name():
     """stages.toml is the stage history as data: loaded, it must name the same stored experiments (a hash of
     each stage's set-up) and start candidates as the module constants it replaced, or a documented command
     would silently start a new search instead of resuming its store."""
-    tags = {n: identify.stage_tag(identify.STAGES[n])[1] for n in (1, 2, 3, 4)}
-    assert tags == {1: "704a1504", 2: "685c0acb", 3: "20d03110", 4: "a19e487b"}
+    tags = {n: identify.stage_tag(identify.STAGES[n])[1] for n in identify.STAGES}
+    # 5-7 also pin that an adoption (which changes the shipped defaults) leaves the stages that state their
+    # whole model alone
+    assert tags == {1: "704a1504", 2: "685c0acb", 3: "20d03110", 4: "a19e487b", 5: "ccd23e5c", 6: "f8c55a51",
+                    7: "c305f468"}
     starts = {n: identify.reduced._candidate_name(identify.theta_of(s.start, s.unknowns))
               for n, s in identify.STAGES.items() if n <= 4}
     assert starts == {1: "identify-b46db2a60e90", 2: "identify-82b5a2bb2b91", 3: "identify-715f9e014150",

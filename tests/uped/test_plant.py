@@ -97,8 +97,8 @@ def test_block_record_contents():
     assert rec.duration_s == pytest.approx(5 * period, abs=ts)
     np.testing.assert_allclose(np.diff(rec.stride_start_s), period)
     np.testing.assert_allclose(np.diff(rec.time_s), ts, atol=1e-9)
-    # the URDF's 11.0 kg with stage 5's identified factors: trunk 6.4 x 1.02836, four legs of 1.15 x 1.24801
-    assert rec.total_mass_kg == pytest.approx(6.4 * 1.02836 + 4 * 1.15 * 1.24801)
+    # the URDF's 11.0 kg with stage 6's identified factors: trunk 6.4 x 1.03495, four legs of 1.15 x 1.32389
+    assert rec.total_mass_kg == pytest.approx(6.4 * 1.03495 + 4 * 1.15 * 1.32389)
     motor = load_description().motor
     assert (rec.motor.resistance_ohm, rec.motor.torque_constant_nm_per_a, rec.motor.gear_ratio) == (
         motor.resistance_ohm, motor.torque_constant_nm_per_a, motor.gear_ratio)
@@ -300,7 +300,7 @@ def test_extension_speed_is_held_at_the_meter_out_limit():
     speed = -np.diff(compression[0], axis=0) / plant.controller_period_s  # extension speed (m/s)
     limit = description.retraction.extension_speed_limit_m_s
     fast = speed[speed > 0.5 * limit]
-    # held at limit + F/c, F the preload (P_td - P_atm) A (stage 5's 18.5 mm bore: 242 N / 1000 N s/m = 0.24 m/s
+    # held at limit + F/c, F the preload (P_td - P_atm) A (stage 6's 18.4 mm bore: 238 N / 1000 N s/m = 0.24 m/s
     # over), overshooting only at the onset
     preload_n = (10e5 - description.piston.atmospheric_pressure_pa) * description.piston.area_m2
     held_at = limit + preload_n / description.retraction.speed_limit_damping_ns_per_m
@@ -355,11 +355,11 @@ def test_cot_varies_with_touchdown_pressure():
 
 
 def test_cot_minimum_is_inside_the_region():
-    """Issue #3 section 5: at 105 deg/s the grid's minimum, (14 deg, 3e5 Pa) on the identify scale's 1 deg x
-    0.5e5 Pa grid (docs/identify/scores/stage5-best), is inside the region r 10-25 deg, P_td 2e5-10e5 Pa: lower
+    """Issue #3 section 5: at 105 deg/s the grid's minimum, (16 deg, 2.5e5 Pa) on the identify scale's 1 deg x
+    0.5e5 Pa grid (docs/identify/scores/stage6-final), is inside the region r 10-25 deg, P_td 2e5-10e5 Pa: lower
     than its neighbours 2 deg and 0.5e5 Pa away."""
-    best, _, _ = walk(14, 3e5, 105.0)
-    for r_deg, p_pa in [(12, 3e5), (16, 3e5), (14, 2.5e5), (14, 3.5e5)]:
+    best, _, _ = walk(16, 2.5e5, 105.0)
+    for r_deg, p_pa in [(14, 2.5e5), (18, 2.5e5), (16, 2e5), (16, 3e5)]:
         neighbour, _, _ = walk(r_deg, p_pa, 105.0)
         assert neighbour > 1.02 * best, (r_deg, p_pa, neighbour, best)
 
