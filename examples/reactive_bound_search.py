@@ -6,8 +6,9 @@
 CMA-ES (pycma), seeded, with a fixed budget of evaluations (``--budget``, whole generations of
 ``--popsize``) over the reactive bound's declared gains (plugins/gaits/reactive.py: theta_td front and
 hind, omega_s, theta_lim, omega_sw), searched in the unit box of their declared bounds from
-``START`` (the gains tuned on stage 1's model, which this search on stage 5's model started from; not
-the declared defaults, which are its result) or ``--start``; every other parameter (UPed's touchdown pressure P_td among them) at its
+``START`` (the gains tuned on stage 1's model, which this search on stage 5's model started from) or
+``--start`` (stage 6's search started from stage 5's result; the declared defaults are stage 6's result,
+docs/gaits.md); every other parameter (UPed's touchdown pressure P_td among them) at its
 plant's default. One evaluation is what tests/gaits/test_reactive.py and ``python -m
 adaptix_gaits.survey --gait bound`` measure, on fewer seeds: per seed of ``--seeds`` (default 0-3)
 ``plant.reset(seed)``, one 5-stride block to walk in, then ``--blocks`` counted 5-stride blocks (default
@@ -46,6 +47,7 @@ FALL_LOSS = 10.0
 #: issue 21's speed target for the reactive bound (m/s)
 MIN_VELOCITY_M_S = 0.3
 #: where the search starts (working units): the reactive bound's defaults before stage 5's model was adopted
+#: (the search on stage 6's model starts from stage 5's result with --start, docs/gaits.md)
 START = {"front_touchdown_angle": 6.1, "hind_touchdown_angle": 8.2, "stance_sweep_rate": 256.0,
          "sweep_limit_angle": 19.8, "swing_rate": 126.0}
 

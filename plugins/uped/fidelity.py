@@ -173,8 +173,8 @@ def _dt(args) -> None:
 #: (slope deg, omega deg/s, r deg, P_td 1e5 Pa, paper's optimum CoT), 100 kN/m
 ENERGY_POINTS = ((0.0, 70.0, 13.5, 2.0, 0.2098), (0.0, 105.0, 15.0, 2.5, 0.2513), (0.0, 140.0, 18.0, 2.75, 0.2932),
                  (6.0, 105.0, 14.75, 2.5, 0.2705), (-6.0, 105.0, 15.25, 3.25, 0.2460))
-#: the hip drive and slope variants of that table: (label, plant settings), on the identified model (stage 5:
-#: its drive, the slope in the contact); the variants swap its drive or its slope mode
+#: the hip drive and slope variants of that table: (label, plant settings), on the identified model (stages 5
+#: and 6: its drive, the slope in the contact); the variants swap its drive or its slope mode
 ENERGY_VARIANTS = (("identified drive, slope in the contact", {}),
                    ("ideal drive, slope in the contact", IDEAL_DRIVE),
                    ("datasheet drive, slope in the contact", HIP_DRIVE_DATASHEET),
