@@ -284,8 +284,10 @@ def test_the_best_is_written_as_a_candidate_run_config_that_loads_back(tmp_path)
     stage = identify.STAGES[5]
     settings = candidate_settings(identify.theta_of(stage.start, stage.unknowns), stage.unknowns, stage.settings)
     path = tmp_path / "c" / "best.toml"
-    write_candidate(path, {"name": "identify-x", "stage": 5, "objective": 8.975, "settings": settings})
-    assert path.read_text().startswith("# stage 5's best, identify-x: objective 8.975")
+    write_candidate(path, {"name": "identify-x", "stage": 5, "objective": 8.975, "settings": settings},
+                    command="python -m adaptix_uped.identify --stage 5 --report --candidate best.toml")
+    assert path.read_text().startswith("# stage 5's best, identify-x: objective 8.975 on its reduced grids\n"
+                                       "# Written by: python -m adaptix_uped.identify --stage 5 --report")
     config = load_config(path)
     assert (config.plant, config.gait, config.adapt) == ("uped", "trot", ["stride_angle", "touchdown_pressure"])
     assert config.plant_settings == settings  # every float, string and nested table as it was

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -71,16 +72,19 @@ def main(argv: list[str] | None = None) -> None:
         (args.out / "identify.md").write_text(text + "\n")
         (args.out / "identify-best.json").write_text(json.dumps(best, indent=1) + "\n")
     if args.candidate is not None:
-        write_candidate(args.candidate, best)
+        command = shlex.join(["python", "-m", "adaptix_uped.identify", *(sys.argv[1:] if argv is None else argv)])
+        write_candidate(args.candidate, best, command=command)
 
 
-def write_candidate(path: Path, best: dict) -> None:
+def write_candidate(path: Path, best: dict, *, command: str = "python -m adaptix_uped.identify --report --candidate"
+                    ) -> None:
     """The run config of ``best`` (an identification's best candidate): the trot adapting Table 2's two
-    parameters on UPed with the candidate's plant settings, read back by ``load_config``."""
+    parameters on UPed with the candidate's plant settings, read back by ``load_config``. Its header names
+    the candidate, its objective and ``command``, the one that wrote it (so that the file says how to remake it)."""
     import tomli_w
 
     header = (f"# stage {best.get('stage', 1)}'s best, {best['name']}: objective {best['objective']:.4g} on its "
-              "reduced grids\n# (python -m adaptix_uped.identify --report --candidate)\n")
+              f"reduced grids\n# Written by: {command}\n")
     config = {"plant": "uped", "gait": "trot", "adapt": ["stride_angle", "touchdown_pressure"],
               "plant_settings": best["settings"]}
     path.parent.mkdir(parents=True, exist_ok=True)
