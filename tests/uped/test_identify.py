@@ -230,7 +230,7 @@ def test_stages_toml_keeps_every_stored_experiment_and_candidate_name():
     # 5-7 also pin that an adoption (which changes the shipped defaults) leaves the stages that state their
     # whole model alone
     assert tags == {1: "704a1504", 2: "685c0acb", 3: "20d03110", 4: "a19e487b", 5: "ccd23e5c", 6: "f8c55a51",
-                    7: "c305f468"}
+                    7: "c305f468", 8: "ca2fd2f8"}
     starts = {n: identify.reduced._candidate_name(identify.theta_of(s.start, s.unknowns))
               for n, s in identify.STAGES.items() if n <= 4}
     assert starts == {1: "identify-b46db2a60e90", 2: "identify-82b5a2bb2b91", 3: "identify-715f9e014150",
