@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adaptix.experiments.offline import write_rows
 from adaptix.experiments.stats import steady_state
 from adaptix.runs.store import RunStore
 
@@ -79,10 +80,7 @@ def export(sources: dict[str, tuple[str, int]], directory: Path) -> None:
     for name, (path, exp_id) in sources.items():
         with RunStore(path) as store:
             rows = _rows(store, name, exp_id)
-        with open(directory / f"{name}.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows({k: _cell(v) for k, v in row.items()} for row in rows)
+        write_rows(directory / f"{name}.csv", [{k: _cell(v) for k, v in row.items()} for row in rows])
 
 
 def _read_runs(path: Path) -> dict[int, list[dict[str, float]]]:
