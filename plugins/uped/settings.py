@@ -27,10 +27,10 @@ LEGS = LegLayout(("front_left", "front_right", "hind_left", "hind_right"), ("hip
 #: the URDF links of the four legs (each leg's proximal bar, cylinder and rod with its foot)
 LEG_LINKS = tuple(f"{leg}_{part}" for leg in LEGS.legs for part in ("proximal", "cylinder", "rod"))
 
-# Identified by stage 6 (docs/identify/README.md; stage 5's: 1.02836 and 1.24801): the trunk's and every leg link's
-# mass factor on uped.urdf's chosen masses (6.4 kg trunk, 1.15 kg a leg): 6.62 kg and 1.52 kg, 12.7 kg in all
-# (chosen: 11.0 kg)
-IDENTIFIED_MASS_SCALE = {"trunk": 1.03495, **{link: 1.32389 for link in LEG_LINKS}}
+# Identified by stage 7 (docs/identify/README.md; stage 6's: 1.03495 and 1.32389; stage 5's: 1.02836 and 1.24801): the
+# trunk's and every leg link's mass factor on uped.urdf's chosen masses (6.4 kg trunk, 1.15 kg a leg): 6.54 kg and
+# 1.49 kg, 12.5 kg in all (chosen: 11.0 kg)
+IDENTIFIED_MASS_SCALE = {"trunk": 1.02165, **{link: 1.29748 for link in LEG_LINKS}}
 
 
 class UPedSettings(GroundSettings, DriveSettings):
@@ -39,31 +39,31 @@ class UPedSettings(GroundSettings, DriveSettings):
     The ground settings are the core's (adaptix.sim.ground.GroundSettings: the paper's Sec. 4.1.1
     uneven ground, 100 kN/m tile or 20 kN/m mulch), and so are the hip drive's
     (adaptix.sim.drive.DriveSettings: rotor inertia, gear losses, friction, bus voltage). UPed's
-    defaults are the identified model's (stage 6, docs/identify/README.md): its hip drive within
+    defaults are the identified model's (stage 7, docs/identify/README.md): its hip drive within
     the datasheet ranges of HIP_DRIVE_DATASHEET, the slope in the contact, the swing retraction
     without the held charge. ``ideal_drive``-like settings (efficiencies 1, no inertia or friction,
     ``drive_bus_voltage_v = inf``) give the paper's Eq. 5 torque source.
     """
 
-    # the identified hip drive (stage 6; ranges and sources in plugins/uped/identify/stages.toml)
+    # the identified hip drive (stage 7; ranges and sources in plugins/uped/identify/stages.toml)
     drive_rotor_inertia_kg_m2: float = Field(
-        default=3.46615e-6, ge=0,
-        description="motor-side inertia J_rotor (kg m^2); the joint sees J_rotor R_G^2. Identified (stage 6) in "
+        default=3.49885e-6, ge=0,
+        description="motor-side inertia J_rotor (kg m^2); the joint sees J_rotor R_G^2. Identified (stage 7) in "
         "0 to the datasheet's 3.54e-6 (RE 30 rotor 34.7 g cm^2 + GP 32 input 0.7 g cm^2)")
     drive_gear_efficiency_driving: float = Field(
-        default=0.821671, gt=0, le=1,
-        description="gear efficiency eta_1 while the motor drives the load. Identified (stage 6) in 0.70 (the GP 32's "
+        default=0.814984, gt=0, le=1,
+        description="gear efficiency eta_1 while the motor drives the load. Identified (stage 7) in 0.70 (the GP 32's "
         "datasheet maximum for 3 stages) to 1")
     drive_gear_efficiency_backdriven: float = Field(
-        default=0.609836, gt=0, le=1,
-        description="gear efficiency eta_2 while the load back-drives the motor (braking). Identified (stage 6) in "
+        default=0.617287, gt=0, le=1,
+        description="gear efficiency eta_2 while the load back-drives the motor (braking). Identified (stage 7) in "
         "0.5 to 1 (textbook estimate 2 - 1/eta_1)")
     drive_coulomb_friction_nm: float = Field(
-        default=0.184254, ge=0,
-        description="dry friction at the joint (N m). Identified (stage 6) in 0 to 0.5 (the RE 30's no-load "
+        default=0.223863, ge=0,
+        description="dry friction at the joint (N m). Identified (stage 7) in 0 to 0.5 (the RE 30's no-load "
         "friction x 51 ~ 0.2 N m, with the gearhead's)")
     drive_viscous_friction_nms_per_rad: float = Field(
-        default=0.00926557, ge=0, description="viscous friction at the joint (N m s/rad). Identified (stage 6) in 0-0.4")
+        default=0.016668, ge=0, description="viscous friction at the joint (N m s/rad). Identified (stage 7) in 0-0.4")
     drive_bus_voltage_v: float | None = Field(
         default=24.0, gt=0,
         description="supply voltage of the amplifier (V): |R I + k_t R_G omega| <= it; none or inf: unlimited. "
@@ -105,7 +105,7 @@ class UPedSettings(GroundSettings, DriveSettings):
         description="swing_valve 'vent' or 'supply': last share of each swing during which the piston is charged to P_td"
     )
     recharge_lead_s: float = Field(
-        default=0.0337328, gt=0,  # identified by stage 6 (stage 5's: 0.0376384; stage 1's: 0.020367; chosen before: 0.030)
+        default=0.0367125, gt=0,  # identified by stage 7 (stage 6's: 0.0337328; 5's: 0.0376384; 1's: 0.020367; chosen: 0.030)
         description="swing_valve 'retract': the cap side is charged to P_td (rod side vented) this long before the "
         "planned touchdown (at most the whole swing), plus recharge_lead_pressure_s, extending the retracted leg "
         "to its full-extension stop",
@@ -132,7 +132,7 @@ class UPedSettings(GroundSettings, DriveSettings):
         default_factory=lambda: dict(IDENTIFIED_MASS_SCALE),
         description="{URDF link: factor} scaling that link's mass and rotational inertia (DART and pinocchio "
         "alike), e.g. {trunk = 0.9}: how mass distributions are tried without a new URDF. A given mapping replaces "
-        "the default, the identified factors (trunk 1.03495, every leg link 1.32389), whole; {} is the URDF's masses",
+        "the default, the identified factors (trunk 1.02165, every leg link 1.29748), whole; {} is the URDF's masses",
     )
     description_overrides: dict[str, dict[str, float]] = Field(
         default_factory=dict,

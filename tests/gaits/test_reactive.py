@@ -118,9 +118,9 @@ def test_stance_ends_at_a_sensed_liftoff_after_the_debounce_or_at_the_sweep_limi
 
 def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_contact():
     """Seed 0, noiseless: a block of walking in, then two 5-stride blocks (docs/gaits.md, "The reactive bound").
-    The default gains, examples/reactive_bound_search.py's best on stage 6's identified model, walk them at
-    0.844 and 0.889 m/s and CoT 0.484 and 0.478 (measured), within issue 21's targets (>= 0.3 m/s, CoT at most
-    twice the trot's best, 2 x 0.2442 = 0.488)."""
+    The default gains, examples/reactive_bound_search.py's best on stage 6's identified model, walk the final
+    model (stage 7's) at 0.960 and 0.985 m/s and CoT 0.483 and 0.454 (measured), within issue 21's targets
+    (>= 0.3 m/s, CoT at most twice the trot's best, 2 x 0.2682 = 0.536)."""
     from adaptix.metrics import ElectricalCoT
     from adaptix_uped.plant import UPedPlant
 
@@ -133,8 +133,8 @@ def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_cont
     records = [plant.run_block(gait, values, 5) for _ in range(3)]
     assert all(r.valid for r in records), [r.invalid_reason for r in records]
     for record in records[1:]:
-        assert 0.8 < record.mean_forward_velocity_m_s < 0.95
-        assert 0.45 < ElectricalCoT().compute(record) < 2 * 0.2442
+        assert 0.9 < record.mean_forward_velocity_m_s < 1.05
+        assert 0.43 < ElectricalCoT().compute(record) < 2 * 0.2682
     swing, (_, _, contact, *_) = walked[-1]
     front, hind = swing[:, 0], swing[:, 2]
     assert (swing[:, 1] == front).all() and (swing[:, 3] == hind).all()  # a pair shares its phase

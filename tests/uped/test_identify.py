@@ -94,14 +94,14 @@ def test_a_condition_that_never_walks_scores_the_penalty(monkeypatch):
 
 
 def test_the_shipped_robot_is_the_identified_candidate_and_the_start_is_the_prior():
-    """uped.toml and the settings ship stage 6's best candidate (docs/identify/stage6); stage 1 starts from
-    PRIOR, and stage 2 from stage 1's best, written out in identify.STAGE1_BEST."""
+    """uped.toml and the settings ship stage 7's best candidate (docs/identify/stage7), the final model; stage 1
+    starts from PRIOR, and stage 2 from stage 1's best, written out in identify.STAGE1_BEST."""
     import json
     from pathlib import Path
 
     docs = Path(__file__).parents[2] / "docs" / "identify"
-    best = json.loads((docs / "stage6" / "identify-best.json").read_text())
-    stage = identify.STAGES[6]
+    best = json.loads((docs / "stage7" / "identify-best.json").read_text())
+    stage = identify.STAGES[7]
     for unknown, shipped, identified in zip(stage.unknowns, current_theta(stage.unknowns), best["theta"], strict=True):
         # uped.toml and the settings hold 6 significant figures of the candidate
         assert unknown.value(shipped) == pytest.approx(unknown.value(identified), rel=1e-5), unknown.name
