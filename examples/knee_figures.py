@@ -3,7 +3,8 @@
     python examples/knee_figures.py                    # section 6's Solo-12 convergence tables, from docs/knee/
     python examples/knee_figures.py --export docs/knee/solo-knee-windows.csv adaptix-runs/knee/solo-knee.db \\
         solo-knee-4-cma solo-knee-5-cma solo-knee-4-trend solo-knee-4-peers   # names or ids: what the CSV holds
-    python examples/knee_figures.py knee.db 2 3 4      # experiment ids (``adaptix runs`` lists them)
+    python examples/knee_figures.py adaptix-runs/knee/uped-knee-stage7.db mc2-600 mc3-600 mc4-600  # or ids (adaptix runs)
+    python examples/knee_figures.py --sweep-table uped-knee-sweep adaptix-runs/knee/uped-knee-stage7.db  # section 1
     python examples/knee_figures.py --minimum 2.77 solo-knee.db 2 3 4   # another robot's sweep minimum
     python examples/knee_figures.py --steady --minimum 2.0153 --figure docs/images/solo12-knee-mc.png knee.db 1 3 6
 
@@ -43,8 +44,9 @@ SOLO_PARAMETERS = ("stride_angle", "step_height", "knee_stiffness", "knee_rest_a
                    "knee_rest_angle_asymmetry")
 WINDOW = 50  # blocks per row of the windows CSV; two of them make the convergence check's 100-block means
 
-#: the knee sweep's minimum at (15 deg, 3e5 Pa): 50 N m/rad, rest 0 deg (docs/knee.md, section 1)
-SWEEP_MINIMUM = 0.157
+#: UPed's knee sweep minimum on stage 7's model, at its 2-parameter optimum (16 deg, 2.5e5 Pa): 30 N m/rad,
+#: rest 2.5 deg (docs/knee.md, section 1; the model before the identification had 0.157 at 15 deg, 3e5 Pa)
+SWEEP_MINIMUM = 0.2218
 
 
 def reach_block(costs: np.ndarray, level: float, window: int = 50) -> int | None:
@@ -84,6 +86,47 @@ def table(store: RunStore, experiment_ids: list[int], minimum: float = SWEEP_MIN
                      f"| {tail.mean():.4f} | {np.median(tail):.4f} | {tail.min():.3f}-{tail.max():.3f} | {paired} "
                      f"| {int(np.median(reached)) if reached else '-'} ({len(reached)}/{len(keys)}) | {shown} |")
     return "\n".join(lines)
+
+
+def sweep_table(store: RunStore, exp_id: int, rows: str = "knee_stiffness", columns: str = "knee_rest_angle",
+                marked: dict[str, float] | None = None) -> str:
+    """A 2-parameter sweep's mean CoT as a Markdown table (section 1): ``rows`` x ``columns`` (working units),
+    the minimum in bold and the grid point nearest to ``marked`` (the declared default) in italic; a point with
+    an invalid block is flagged "fell", a point not (yet) in the store is "-". Below it, one line: how many
+    points, how many with an invalid block, and the range of the points' mean forward velocity."""
+    results = list(store.results(exp_id).values())
+    axes = store.experiment(exp_id)["config"]["axes"]
+    cost = {(r["point"][rows], r["point"][columns]): r["mean_cost"] for r in results if r["mean_cost"] is not None}
+    fell = {(r["point"][rows], r["point"][columns]) for r in results if r["invalid_blocks"]}
+    lowest = min(cost, key=cost.get)
+    nearest = (None if marked is None else
+               tuple(min(axes[name], key=lambda x: abs(x - marked[name])) for name in (rows, columns)))
+
+    def cell(key: tuple[float, float]) -> str:
+        if key not in cost:
+            return "fell" if key in fell else "-"
+        text = f"{cost[key]:.3f}"
+        text = f"**{text}**" if key == lowest else f"_{text}_" if key == nearest else text
+        return text + (" fell" if key in fell else "")
+
+    lines = [f"| {rows} \\ {columns} | " + " | ".join(f"{c:g}" for c in axes[columns]) + " |",
+             "|---" * (len(axes[columns]) + 1) + "|"]
+    lines += [f"| {r:g} | " + " | ".join(cell((r, c)) for c in axes[columns]) + " |" for r in axes[rows]]
+    velocities = [r["mean_velocity_m_s"] for r in results if r["mean_velocity_m_s"] is not None]
+    lines += ["", f"{len(results)} of {len(axes[rows]) * len(axes[columns])} points, "
+              f"{len(fell)} with an invalid block; minimum {cost[lowest]:.4f} "
+              f"at {rows} {lowest[0]:g}, {columns} {lowest[1]:g}; velocity {min(velocities):.2f}-{max(velocities):.2f} m/s"]
+    return "\n".join(lines)
+
+
+def declared_initial(store: RunStore, exp_id: int) -> dict[str, float]:
+    """The initial values (working units) the experiment's run config resolves to: the plant's and gait's declared
+    defaults unless the config sets others."""
+    from adaptix.runs.config import RunConfig
+    from adaptix.runs.resolve import resolve
+
+    setup = resolve(RunConfig.model_validate(store.experiment(exp_id)["config"]["run"]), build_adapter=False)
+    return dict(setup.space.initial())
 
 
 def _runs(store: RunStore, exp_id: int) -> tuple[list[str], np.ndarray, dict[str, np.ndarray]]:
@@ -295,6 +338,8 @@ if __name__ == "__main__":
                         "with --steady none)")
     parser.add_argument("--steady", action="store_true", help="the steady-state table (docs/knee.md section 6)")
     parser.add_argument("--figure", help="also draw the mean CoT and the knee parameters against the block (PNG)")
+    parser.add_argument("--sweep-table", metavar="EXPERIMENT", help="print this knee sweep's (id or name) mean CoT "
+                        "as section 1's table, knee stiffness x rest angle, italic next to the declared default knee")
     parser.add_argument("--export", type=Path, help="write the experiments' runs as the windows CSV here, then print "
                         "section 6's Solo-12 tables from it")
     args = parser.parse_args()
@@ -304,14 +349,21 @@ if __name__ == "__main__":
             parser.error(f"no {windows}: rebuild the store with docs/knee.md's commands, then --export")
         print(solo_tables(windows, sorted(KNEE_DIR.glob("solo-knee-offline-4*.csv"))))
         raise SystemExit(0)
-    if not args.experiments:
+    if not args.experiments and not args.sweep_table:
         parser.error("give the store's experiment ids (adaptix runs --store STORE lists them)")
     with RunStore(args.store) as store:
         newest = {e["name"]: e["id"] for e in store.list_experiments()}  # oldest first: the newest id wins
         try:
             args.experiments = [int(e) if e.isdigit() else newest[e] for e in args.experiments]
+            sweep_id = None if args.sweep_table is None else (
+                int(args.sweep_table) if args.sweep_table.isdigit() else newest[args.sweep_table])
         except KeyError as missing:
             parser.error(f"no experiment named {missing} in {args.store}")
+        if sweep_id is not None:
+            print(sweep_table(store, sweep_id, marked=declared_initial(store, sweep_id)))
+            if not args.experiments:
+                raise SystemExit(0)
+            print()
         if args.export:
             export_windows(store, args.experiments, args.export)
             # the searches beside the exported CSV, else the committed ones
