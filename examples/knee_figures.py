@@ -4,6 +4,7 @@
     python examples/knee_figures.py --export docs/knee/solo-knee-windows.csv adaptix-runs/knee/solo-knee.db \\
         solo-knee-4-cma solo-knee-5-cma solo-knee-4-trend solo-knee-4-peers   # names or ids: what the CSV holds
     python examples/knee_figures.py adaptix-runs/knee/uped-knee-stage7.db mc2-600 mc3-600 mc4-600  # or ids (adaptix runs)
+    python examples/knee_figures.py --basins adaptix-runs/knee/uped-knee-stage7.db mc2-600 mc3-600 mc4-600  # valley/plateau
     python examples/knee_figures.py --sweep-table uped-knee-sweep adaptix-runs/knee/uped-knee-stage7.db  # section 1
     python examples/knee_figures.py --minimum 2.77 solo-knee.db 2 3 4   # another robot's sweep minimum
     python examples/knee_figures.py --steady --minimum 2.0153 --figure docs/images/solo12-knee-mc.png knee.db 1 3 6
@@ -78,13 +79,49 @@ def table(store: RunStore, experiment_ids: list[int], minimum: float = SWEEP_MIN
             d = np.array([mine[k] - ref[k] for k in keys if k in ref])
             paired = f"{d.mean():+.4f} ({d.std(ddof=1) / np.sqrt(d.size):.4f})"
         reached = [b for b in (reach_block(c, 1.1 * minimum) for c in costs) if b is not None]
-        values = {name: np.array([np.mean(results[k]["values"][name][-100:]) for k in keys])
-                  for name in results[keys[0]]["values"]}
-        shown = ", ".join(f"{name} {values[name].mean():.2f} +- {values[name].std(ddof=1):.2f}"
-                          for name in values)  # in the experiment's update order
+        adapted = store.experiment(exp_id)["config"]["run"]["adapt"]  # the update order (the store sorts names)
+        values = {name: np.array([np.mean(results[k]["values"][name][-100:]) for k in keys]) for name in adapted}
+        shown = ", ".join(f"{name} {values[name].mean():.2f} +- {values[name].std(ddof=1):.2f}" for name in values)
         lines.append(f"| {store.experiment(exp_id)['name']} | {len(keys)} x {n} | {np.mean(list(mid.values())):.4f} "
                      f"| {tail.mean():.4f} | {np.median(tail):.4f} | {tail.min():.3f}-{tail.max():.3f} | {paired} "
                      f"| {int(np.median(reached)) if reached else '-'} ({len(reached)}/{len(keys)}) | {shown} |")
+    return "\n".join(lines)
+
+
+def basin_table(store: RunStore, experiment_ids: list[int], parameter: str = "touchdown_pressure",
+                threshold: float = 3.2, reach: float = 3.0) -> str:
+    """Section 2's split of the runs by where they end: a run whose ``parameter`` (working unit) averages at
+    most ``threshold`` over its last 100 blocks is in the valley (UPed: P_td 2.5-2.8e5 Pa), the others on the
+    plateau above it. Per experiment and basin: the runs and their last-100-block CoT (mean; range); for the
+    valley, the paired difference to the first experiment over the seeds in the valley in both, and the block
+    at which each valley run's 50-block mean of ``parameter`` first comes down to ``reach``."""
+    lines = [f"| experiment | runs in the valley ({parameter} <= {threshold:g}) | their last-100 CoT (mean; range) "
+             "| paired vs the first, seeds in the valley in both (mean +- s.e.; seeds) | runs on the plateau "
+             f"| their last-100 CoT (mean; range) | blocks to a 50-block mean {parameter} <= {reach:g} "
+             "(the valley's runs) |", "|---|---|---|---|---|---|---|"]
+    first: dict[str, float] = {}
+    for exp_id in experiment_ids:
+        keys, costs, values = _runs(store, exp_id)
+        last = dict(zip(keys, costs[:, -100:].mean(axis=1)))
+        setting = dict(zip(keys, values[parameter][:, -100:].mean(axis=1)))
+        valley = [k for k in keys if setting[k] <= threshold]
+        plateau = [k for k in keys if k not in valley]
+        reached = sorted(b for k in valley if (b := reach_block(values[parameter][keys.index(k)], reach)) is not None)
+
+        def cot(group: list[str]) -> str:
+            return f"{np.mean([last[k] for k in group]):.3f}; {min(last[k] for k in group):.3f}-" \
+                   f"{max(last[k] for k in group):.3f}" if group else "-"
+
+        if not first:
+            first = {k: last[k] for k in valley}
+            paired = "-"
+        else:
+            common = [k for k in valley if k in first]
+            d = np.array([last[k] - first[k] for k in common])
+            paired = (f"{d.mean():+.4f} +- {d.std(ddof=1) / np.sqrt(d.size):.4f}; "
+                      f"{', '.join(k.rsplit('=', 1)[-1].lstrip('0') or '0' for k in common)}") if d.size > 1 else "-"
+        lines.append(f"| {store.experiment(exp_id)['name']} | {len(valley)}/{len(keys)} | {cot(valley)} | {paired} "
+                     f"| {len(plateau)}/{len(keys)} | {cot(plateau)} | {', '.join(map(str, reached)) or '-'} |")
     return "\n".join(lines)
 
 
@@ -336,6 +373,8 @@ if __name__ == "__main__":
     parser.add_argument("--minimum", type=float, default=None,
                         help=f"the sweep minimum the tables measure against (default: UPed's {SWEEP_MINIMUM}; "
                         "with --steady none)")
+    parser.add_argument("--basins", action="store_true", help="the runs split by where they end, UPed's valley "
+                        "or plateau (docs/knee.md section 2)")
     parser.add_argument("--steady", action="store_true", help="the steady-state table (docs/knee.md section 6)")
     parser.add_argument("--figure", help="also draw the mean CoT and the knee parameters against the block (PNG)")
     parser.add_argument("--sweep-table", metavar="EXPERIMENT", help="print this knee sweep's (id or name) mean CoT "
@@ -370,6 +409,8 @@ if __name__ == "__main__":
             offline = (sorted(args.export.parent.glob("solo-knee-offline-4*.csv"))
                        or sorted(KNEE_DIR.glob("solo-knee-offline-4*.csv")))
             print(solo_tables(args.export, offline))
+        elif args.basins:
+            print(basin_table(store, args.experiments))
         elif args.steady:
             print(steady_table(store, args.experiments, args.minimum))
         else:

@@ -47,3 +47,25 @@ def test_sweep_table_pivots_a_knee_sweep_with_its_minimum_bold_and_the_default_i
     assert lines[3] == "| 20 | **0.210** | 0.270 | - |"
     assert lines[-1] == ("5 of 6 points, 1 with an invalid block; minimum 0.2100 at knee_stiffness 20, "
                          "knee_rest_angle -2.5; velocity 0.51-0.70 m/s")
+
+
+def _montecarlo(store, name, finals, adapt=("stride_angle", "touchdown_pressure")):
+    """A fake 2-run Monte Carlo of 150 blocks: run i walks at CoT finals[i][0], its P_td going from 4 to finals[i][1]."""
+    exp_id = store.create_experiment("montecarlo", name, {"run": {"adapt": list(adapt)}, "runs": len(finals)}, seed=1)
+    for run, (cost, pressure) in enumerate(finals):
+        path = np.concatenate((np.linspace(4.0, pressure, 60), np.full(90, pressure)))
+        store.save_result(exp_id, f"run={run:04d}", {"aborted": None, "costs": [cost] * 150,
+                          "values": {name: list(path) for name in adapt}})
+    return exp_id
+
+
+def test_basin_table_splits_the_runs_by_their_final_touchdown_pressure_and_pairs_the_valley_seeds(tmp_path):
+    with knee_figures.RunStore(tmp_path / "mc.db") as store:
+        ids = [_montecarlo(store, "mc2", [(0.25, 2.6), (0.26, 2.7), (0.38, 5.0)]),
+               _montecarlo(store, "mc4", [(0.23, 2.6), (0.24, 2.7), (0.36, 2.8)])]
+        lines = knee_figures.basin_table(store, ids).splitlines()
+    # the first 50-block window of P_td at or below 3e5 Pa ends at block 69 (final 2.6), 73 (2.7), 79 (2.8)
+    assert lines[2] == "| mc2 | 2/3 | 0.255; 0.250-0.260 | - | 1/3 | 0.380; 0.380-0.380 | 69, 73 |"
+    # seed 2 is in the valley only in mc4: the pairing takes seeds 0 and 1, each 0.02 lower
+    assert lines[3] == ("| mc4 | 3/3 | 0.277; 0.230-0.360 | -0.0200 +- 0.0000; 0, 1 | 0/3 | - "
+                        "| 69, 73, 79 |")
