@@ -44,19 +44,20 @@ FRONT_PAIR = ("front_left", "front_right")
 HIND_PAIR = ("hind_left", "hind_right")
 DEG = math.pi / 180.0
 
-#: name -> (initial, lower, upper, working unit, SPSA step c, what); SI per unit: rad per deg
+#: name -> (initial, lower, upper, working unit, SPSA step c, what); SI per unit: rad per deg. The initial values
+#: are examples/reactive_bound_search.py's best on UPed's final model (stage 7; docs/gaits.md, "The reactive bound")
 REACTIVE_GAINS: dict[str, tuple[float, float, float, str, float, str]] = {
-    "front_touchdown_angle": (14.9, -30.0, 15.0, "deg", 0.3,
+    "front_touchdown_angle": (11.538, -30.0, 15.0, "deg", 0.3,
                               "theta_td,f: front hips' angle held in flight and at touchdown (negative: foot ahead "
                               "of the hip)"),
-    "hind_touchdown_angle": (14.5, -30.0, 15.0, "deg", 0.3,
+    "hind_touchdown_angle": (9.734, -30.0, 15.0, "deg", 0.3,
                              "theta_td,h: hind hips' angle held in flight and at touchdown (negative: foot ahead "
                              "of the hip)"),
-    "stance_sweep_rate": (348.0, 30.0, 600.0, "deg/s", 3.0,
+    "stance_sweep_rate": (345.716, 30.0, 600.0, "deg/s", 3.0,
                           "omega_s: commanded backward hip rate through the stance, from touchdown"),
-    "sweep_limit_angle": (25.3, 0.0, 35.0, "deg", 0.3,
+    "sweep_limit_angle": (19.125, 0.0, 35.0, "deg", 0.3,
                           "theta_lim: hip angle at which the stance sweep ends if the pair has not lifted off"),
-    "swing_rate": (58.3, 40.0, 600.0, "deg/s", 5.0,
+    "swing_rate": (40.104, 40.0, 600.0, "deg/s", 5.0,
                    "omega_sw: commanded forward hip rate of the swing in flight, to the touchdown angle"),
 }
 

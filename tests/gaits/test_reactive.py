@@ -118,9 +118,9 @@ def test_stance_ends_at_a_sensed_liftoff_after_the_debounce_or_at_the_sweep_limi
 
 def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_contact():
     """Seed 0, noiseless: a block of walking in, then two 5-stride blocks (docs/gaits.md, "The reactive bound").
-    The default gains, examples/reactive_bound_search.py's best on stage 6's identified model, walk the final
-    model (stage 7's) at 0.960 and 0.985 m/s and CoT 0.483 and 0.454 (measured), within issue 21's targets
-    (>= 0.3 m/s, CoT at most twice the trot's best, 2 x 0.2682 = 0.536)."""
+    The default gains, examples/reactive_bound_search.py's best on the final model (stage 7's), walk it at
+    0.610 and 0.628 m/s and CoT 0.497 and 0.503 (measured), within issue 21's targets (>= 0.3 m/s, CoT at most
+    twice the trot's best, 2 x 0.2682 = 0.536)."""
     from adaptix.metrics import ElectricalCoT
     from adaptix_uped.plant import UPedPlant
 
@@ -133,8 +133,8 @@ def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_cont
     records = [plant.run_block(gait, values, 5) for _ in range(3)]
     assert all(r.valid for r in records), [r.invalid_reason for r in records]
     for record in records[1:]:
-        assert 0.9 < record.mean_forward_velocity_m_s < 1.05
-        assert 0.43 < ElectricalCoT().compute(record) < 2 * 0.2682
+        assert 0.55 < record.mean_forward_velocity_m_s < 0.7
+        assert 0.46 < ElectricalCoT().compute(record) < 2 * 0.2682
     swing, (_, _, contact, *_) = walked[-1]
     front, hind = swing[:, 0], swing[:, 2]
     assert (swing[:, 1] == front).all() and (swing[:, 3] == hind).all()  # a pair shares its phase
@@ -143,13 +143,13 @@ def test_uped_bounds_forward_with_the_default_gains_and_its_pairs_switch_on_cont
     assert len(touchdowns) >= 4 and len(liftoffs) >= 4  # it bounds: the phases switch every stride
     # each stance began on a sensed contact (the sample before: the contact the loop read)
     assert contact[touchdowns - 1, 0].all() or contact[touchdowns - 1, 1].all()
-    # the sweep reaches theta_lim (theta_lim - theta_td) / omega_s = 10.4 deg / 348 deg/s = 30 ms after touchdown;
+    # the sweep reaches theta_lim (theta_lim - theta_td) / omega_s = 7.6 deg / 346 deg/s = 22 ms after touchdown;
     # the hind pair is then in the air, so the front pair holds the limit (the waiting rule) until its feet leave
     # the ground: every flight began on a sensed lift-off (the pair 10 ms out of contact) with the hind pair in
-    # the air, after stances of 69-74 ms (measured), the trunk then airborne
+    # the air, after stances of 91-93 ms (measured), the trunk then airborne
     stances = [int(liftoffs[liftoffs > k][0] - k) for k in touchdowns if (liftoffs > k).any()]
     full_sweep = (values["sweep_limit_angle"] - values["front_touchdown_angle"]) / values["stance_sweep_rate"] / 1e-3
-    assert stances and all(full_sweep + 30 <= n <= full_sweep + 50 for n in stances), (stances, full_sweep)
+    assert stances and all(full_sweep + 60 <= n <= full_sweep + 80 for n in stances), (stances, full_sweep)
     sensed = np.array([not contact[k - 10:k, 0:2].any() for k in liftoffs])  # the contacts the loop read
     assert sensed.all() and hind[liftoffs].all()
 
