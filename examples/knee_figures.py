@@ -16,7 +16,9 @@ over the last 100 blocks of a run as long as the reference's, else over blocks 2
 over runs of each run's last-100-block CoT, the paired difference to the reference with its
 standard error, the blocks each run needs to come within 5% of its own final level, and the
 convergence check (the change of the runs' mean last-100-block CoT over the last 200 blocks).
-``--figure`` draws the runs' mean CoT and the knee parameters against the block.
+``--figure`` draws the runs' mean CoT and the knee parameters against the block. ``--basins`` splits UPed's
+runs by where they end, the valley or the plateau above 3.5e5 Pa (section 2); ``--sweep-table`` pivots a knee
+sweep into section 1's table.
 
 Without a store it prints section 6's convergence tables of the Solo-12 knee study (issue 21.4) from
 the CSVs committed under docs/knee/: ``solo-knee-windows.csv`` (every run's 50-block means of the CoT
