@@ -291,3 +291,18 @@ def test_the_best_is_written_as_a_candidate_run_config_that_loads_back(tmp_path)
     config = load_config(path)
     assert (config.plant, config.gait, config.adapt) == ("uped", "trot", ["stride_angle", "touchdown_pressure"])
     assert config.plant_settings == settings  # every float, string and nested table as it was
+
+
+def test_a_stage_with_a_base_is_that_stages_set_up_with_its_own_number_date_start_and_outcome():
+    tables = [{"number": 5, "date": "d5", "start": "a", "outcome": "o5", "unknowns": ["x"], "cliff": "largest"},
+              {"number": 6, "base": 5, "start": "b"},
+              {"number": 7, "base": 6, "start": "c", "cliff": "mean", "outcome": "o7"}]
+    resolved = identify.space._stage_tables(tables)
+    assert resolved[6] == {"number": 6, "start": "b", "unknowns": ["x"], "cliff": "largest"}  # no date, no outcome
+    assert resolved[7] == {"number": 7, "start": "c", "unknowns": ["x"], "cliff": "mean", "outcome": "o7"}
+    # stages.toml's restarts (6-8) are stage 5's set-up: the same unknowns, grids, structure and objective
+    for n in (6, 7, 8):
+        mine, five = identify.STAGES[n], identify.STAGES[5]
+        assert (mine.unknowns, mine.structure, mine.objective, mine.p_offsets_1e5pa) == (
+            five.unknowns, five.structure, five.objective, five.p_offsets_1e5pa)
+        assert mine.start != five.start and mine.outcome != five.outcome

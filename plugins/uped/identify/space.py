@@ -113,7 +113,25 @@ def _stage(table: Mapping) -> Stage:
                  ran_on=dict(_DATA["shipped_defaults"][table["ran_on"]]) if "ran_on" in table else {})
 
 
-STAGES: dict[int, Stage] = {t["number"]: _stage(t) for t in _DATA["stages"]}
+#: the keys a stage's ``base`` does not pass on: what makes each stage its own
+OWN_KEYS = ("number", "date", "outcome", "start")
+
+
+def _stage_tables(tables: Sequence[Mapping]) -> dict[int, dict]:
+    """stages.toml's stage tables by number, each ``base = N`` resolved: stage N's table (itself resolved) with this
+    one's keys on top, but for ``OWN_KEYS`` (a restart of a search restates only its number, date, start and
+    outcome)."""
+    resolved: dict[int, dict] = {}
+    for table in tables:
+        table = dict(table)
+        if "base" in table:
+            base = resolved[table.pop("base")]  # an earlier stage: the file is in the order the stages ran
+            table = {**{k: v for k, v in base.items() if k not in OWN_KEYS}, **table}
+        resolved[table["number"]] = table
+    return resolved
+
+
+STAGES: dict[int, Stage] = {n: _stage(t) for n, t in _stage_tables(_DATA["stages"]).items()}
 #: stage 1's eight constants (what uped.toml's identified values are)
 UNKNOWNS = STAGES[1].unknowns
 PRIOR = _point("prior")
