@@ -9,10 +9,10 @@ For each gait, hip speed and seed: ``plant.reset(seed)``, one block to walk in, 
 ``--blocks`` blocks of 5 strides, noiseless, at the initial parameters (a row's gains are the
 gait's declared initial values unless it names others; "open loop" sets the gait setting
 attitude_feedback = false; the pace's default is its double support, duty factor 0.567, and its
-other rows set duty factor 0.5, the pace before that default; the gallop's row turns the PD on
+other rows set duty factor 0.5, the pace before that default; the gallop's PD row turns the PD on
 with those rows' gains; a duty factor above 0.5 puts both pairs' feet down together for
-2 (duty - 0.5) of a stride; the bound's duty-factor row has the gains
-examples/solo_balance_search.py found for it).
+2 (duty - 0.5) of a stride; the bound's and the gallop's duty-factor rows have the gains
+examples/solo_balance_search.py found for them).
 The plant is Solo-12's default, the datasheet drive. A seed walks forward when every measured block is valid and its
 mean speed is >= 0.15 m/s (issue 21's target); the CoT (Eqs. 4-5, electrical-cot) is the
 median over the blocks of the seeds that walk forward (a block at a few cm/s divides by its
@@ -49,6 +49,11 @@ BOUND_IDEAL_DRIVE = {"roll_feedback_gain": 0.0, "roll_rate_feedback_gain": 0.0,
 DOUBLE_SUPPORT = {"duty_factor": 0.68}
 DOUBLE_SUPPORT_GAINS = {"roll_feedback_gain": 3.9, "roll_rate_feedback_gain": 190.0,
                         "pitch_feedback_gain": 0.0, "pitch_rate_feedback_gain": 50.0}
+#: the gallop with the PD on and a short double support (duty factor 0.544), and the gains
+#: examples/solo_balance_search.py --attitude-feedback found for it at 210 deg/s
+GALLOP_PD = {"attitude_feedback": True, "duty_factor": 0.544}
+GALLOP_GAINS = {"roll_feedback_gain": 0.61, "roll_rate_feedback_gain": 25.05,
+                "pitch_feedback_gain": 0.02, "pitch_rate_feedback_gain": 1.92}
 #: (row label, gait, gait settings, parameter values in working units over the initial ones, plant settings)
 ROWS = (
     ("trot", "trot", {}, {}, {}),
@@ -67,6 +72,8 @@ ROWS = (
      DOUBLE_SUPPORT_GAINS, {}),
     ("gallop open loop", "gallop", {}, {}, {}),
     ("gallop roll + pitch PD", "gallop", {"attitude_feedback": True}, PACE_GAINS, {}),
+    ("gallop, duty factor 0.544, roll PD 0.61 deg/deg 25 ms, pitch PD 0.02 deg/deg 1.9 ms", "gallop", GALLOP_PD,
+     GALLOP_GAINS, {}),
 )
 
 

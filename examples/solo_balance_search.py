@@ -2,6 +2,8 @@
 
     python examples/solo_balance_search.py --gait bound --omega 210 --seeds 0,1,2,3 --budget 36
     python examples/solo_balance_search.py --gait bound --omega 105 --duty-factor 0.65 --search-duty-factor
+    python examples/solo_balance_search.py --gait gallop --omega 210 --seeds 0,1,2 --budget 30 --duty-factor 0.6 \
+        --search-duty-factor --attitude-feedback      # the gallop declares its PD's gains only with the PD on
 
 How docs/solo12.md's "Gaits that balance" chose the pace's and the bound's default gains on the
 datasheet drive. Each evaluation is examples/solo_balance.py's measurement (``plant.reset(seed)``, one
@@ -49,12 +51,18 @@ def main(argv=None) -> int:
     p.add_argument("--duty-factor", type=float, default=0.5)
     p.add_argument("--search-duty-factor", action="store_true", help=f"search it too, in {DUTY}")
     p.add_argument("--sigma", type=float, default=0.15, help="initial step, in [0, 1] of the ranges")
+    p.add_argument("--attitude-feedback", action="store_true",
+                   help="switch the gait's trunk-attitude PD on (gait setting attitude_feedback; the pace and the "
+                   "bound have it on by default, the trot and the gallop off, and then declare no gains to search)")
     args = p.parse_args(argv)
     omegas = [float(w) for w in args.omega.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
     ranges = json.loads(args.ranges)
     trot_cot = {w: measure("trot", w, {}, {}, {}, seeds[:1], args.blocks)["cot"] for w in omegas}
     start = json.loads(args.start) if args.start else None
+
+    def gait_settings(duty: float) -> dict:
+        return {"duty_factor": duty, **({"attitude_feedback": True} if args.attitude_feedback else {})}
 
     def decode(u):
         u = np.clip(u, 0.0, 1.0)
@@ -66,7 +74,7 @@ def main(argv=None) -> int:
         gains, duty = decode(u)
         shortfall, ratios = [], []
         for w in omegas:
-            out = measure(args.gait, w, {"duty_factor": duty}, gains, {}, seeds, args.blocks)
+            out = measure(args.gait, w, gait_settings(duty), gains, {}, seeds, args.blocks)
             shortfall += [max(0.0, MARGIN_M_S - (v if math.isfinite(v) else FALL_M_S)) for v in out["speeds"]]
             ratios.append(out["cot"] / trot_cot[w] if math.isfinite(out["cot"]) else NOT_WALKING_COT_RATIO)
         value = 5.0 * float(np.mean(shortfall)) + float(np.mean(ratios))
@@ -76,7 +84,8 @@ def main(argv=None) -> int:
         return value
 
     if start is None:  # the gait's declared initial gains
-        gait = resolve(RunConfig(plant="solo12", gait=args.gait, adapt=["stride_angle"]), build_adapter=False)
+        gait = resolve(RunConfig(plant="solo12", gait=args.gait, adapt=["stride_angle"],
+                                 gait_settings=gait_settings(args.duty_factor)), build_adapter=False)
         start = {spec.name: spec.initial for spec in gait.gait.parameters()}
         gait.close()
     x0 = [min(float(start.get(name, 0.0)) / top, 1.0) for name, top in ranges.items()]
