@@ -14,7 +14,8 @@ from .experiments.bench import bench_ask_tell
 from .hooks import hookimpl
 from .landscape import LandscapePlant
 from .landscape_suite import (CliffLandscapePlant, CyclingLandscapePlant, DriftingLandscapePlant, MovingLandscapePlant,
-                              OutlierLandscapePlant, RuggedLandscapePlant, UnitsLandscapePlant, Valley8Plant, ValleyPlant)
+                              OutlierLandscapePlant, PlateauLandscapePlant, RuggedLandscapePlant, UnitsLandscapePlant,
+                              Valley8Plant, ValleyPlant)
 from .metrics import ElectricalCoT, ReportedCost
 
 
@@ -25,7 +26,8 @@ def adaptix_plants():
             "landscape-rugged": RuggedLandscapePlant, "landscape-moving": MovingLandscapePlant,
             "landscape-drift": DriftingLandscapePlant, "landscape-sine": CyclingLandscapePlant,
             "landscape-outliers": OutlierLandscapePlant, "landscape-units": UnitsLandscapePlant,
-            "landscape-cliff": CliffLandscapePlant, "valley-4": ValleyPlant, "valley-8": Valley8Plant}
+            "landscape-cliff": CliffLandscapePlant,
+            "landscape-plateau": PlateauLandscapePlant, "valley-4": ValleyPlant, "valley-8": Valley8Plant}
 
 
 @hookimpl

@@ -32,6 +32,8 @@ Surfaces of other kinds (issue 20), each a plant whose defaults are the benchmar
 * ``landscape-cliff``: the smooth surface with a cliff just beyond the optimum:
   +60 % of the optimum (+0.1508) wherever r > 15.75 deg, the start (17 deg, 4e5 Pa)
   on that plateau; optimum 0.2513 at (15 deg, 2.5e5 Pa), 0.75 deg from the edge;
+* ``landscape-plateau``: the smooth surface under a flat plateau (0.377) wherever P_td > 3.25e5 Pa,
+  the start (12 deg, 4.75e5 Pa) on it, 1.5e5 Pa from the edge; optimum 0.2513 at (15 deg, 2.5e5 Pa);
 * ``valley-4``, ``valley-8``: an ill-conditioned quadratic valley
   ``f* + 1/2 (z - z*)^T H (z - z*)`` in the unit box z of 4 or 8 parameters,
   ``H = Q diag(lambda) Q^T`` with a fixed random rotation Q and eigenvalues
@@ -56,7 +58,7 @@ from .parameters import ParameterSpace, ParameterSpec
 #: Optimum cost of each suite plant with its default settings (for ``adaptix compare --optimum``).
 SUITE_OPTIMA = {"landscape": 0.2513, "landscape-moving": 0.2513, "landscape-rugged": 0.1558,
                 "landscape-drift": 0.2513, "landscape-sine": 0.2513, "landscape-outliers": 0.2513,
-                "landscape-units": 40 * 0.2513 + 5, "landscape-cliff": 0.2513,
+                "landscape-units": 40 * 0.2513 + 5, "landscape-cliff": 0.2513, "landscape-plateau": 0.2513,
                 "valley-4": 0.25, "valley-8": 0.25}
 
 RUGGED_GRID_FILE = "uped_cot_grid_105.csv"
@@ -208,6 +210,32 @@ class CliffLandscapePlant(MovingLandscapePlant):
         s = self.settings
         beyond = stride_angle_deg - s.optimum_shift_stride_angle_deg > s.cliff_stride_angle_deg
         return super().cost(stride_angle_deg, touchdown_pressure_1e5pa, block) + (s.cliff_height if beyond else 0.0)
+
+
+class PlateauLandscapeSettings(ShiftedLandscapeSettings):
+    plateau_touchdown_pressure: float = Field(default=3.25, description="the plateau's edge: a flat cost above "
+                                              "this P_td, 1e5 Pa")
+    plateau_cost: float = Field(default=1.5 * FIGURE3_MINIMA[0][0], description="the plateau's CoT "
+                                "(1.5 x the optimum)")
+
+
+class PlateauLandscapePlant(MovingLandscapePlant):
+    """The smooth landscape under a flat plateau, as UPed's final model has one (docs/reproduction.md):
+    wherever P_td > 3.25e5 Pa the cost is 0.377 whatever the parameters, and the run starts on it at
+    (12 deg, 4.75e5 Pa), 1.5e5 Pa from the edge (ten of the paper's P_td probes of 0.15e5 Pa), so only a
+    learner that keeps moving where it measures no slope finds the valley."""
+
+    Settings = PlateauLandscapeSettings
+
+    def parameters(self) -> list[ParameterSpec]:
+        stride, pressure = super().parameters()
+        return [stride, pressure.model_copy(update={"initial": 4.75})]
+
+    def cost(self, stride_angle_deg: float, touchdown_pressure_1e5pa: float, block: int = 0) -> float:
+        s = self.settings
+        if touchdown_pressure_1e5pa - s.optimum_shift_touchdown_pressure > s.plateau_touchdown_pressure:
+            return s.plateau_cost
+        return super().cost(stride_angle_deg, touchdown_pressure_1e5pa, block)
 
 
 #: Parameters of the valleys: UPed's four gait parameters (docs/parameters.md) and their fore/hind

@@ -6,7 +6,8 @@ import pytest
 
 from adaptix.landscape import LandscapePlant
 from adaptix.landscape_suite import (SUITE_OPTIMA, CliffLandscapePlant, CyclingLandscapePlant, DriftingLandscapePlant,
-                                     OutlierLandscapePlant, UnitsLandscapePlant, Valley8Plant, ValleyPlant, valley)
+                                     OutlierLandscapePlant, PlateauLandscapePlant, UnitsLandscapePlant, Valley8Plant,
+                                     ValleyPlant, valley)
 from adaptix.parameters import ParameterSpace
 from adaptix.registry import default_registry
 
@@ -27,6 +28,11 @@ def test_suite_surfaces_of_other_kinds():
     assert cliff.cost(15.0, 2.5) == 0.2513 and cliff.cost(15.7, 2.5) == smooth.cost(15.7, 2.5)
     assert cliff.cost(15.8, 2.5) - smooth.cost(15.8, 2.5) == pytest.approx(0.6 * 0.2513)
     assert ParameterSpace(cliff.parameters()).initial() == {"stride_angle": 17.0, "touchdown_pressure": 4.0}
+    # the plateau: flat (1.5 x the optimum) wherever P_td > 3.25e5 Pa, the start on it 1.5e5 Pa from the edge
+    plateau = PlateauLandscapePlant()
+    assert plateau.cost(15.0, 2.5) == 0.2513 and plateau.cost(12.0, 3.25) == smooth.cost(12.0, 3.25) < 0.377
+    assert {plateau.cost(r, p) for r in (10.0, 15.0, 25.0) for p in (3.26, 4.75, 10.0)} == {1.5 * 0.2513}
+    assert ParameterSpace(plateau.parameters()).initial() == {"stride_angle": 12.0, "touchdown_pressure": 4.75}
     # outliers: Student-t (nu = 2, scale 0.005), 3 % of blocks 0.05-0.15 higher
     plant = OutlierLandscapePlant()
     plant.reset(3)
@@ -46,4 +52,4 @@ def test_suite_surfaces_of_other_kinds():
         assert p.working_cost(ParameterSpace(p.parameters()).initial(), 0) == pytest.approx(0.5)
     names = set(default_registry().names("plants"))
     assert {"landscape-drift", "landscape-sine", "landscape-outliers", "landscape-units", "landscape-cliff",
-            "valley-4", "valley-8"} <= names and set(SUITE_OPTIMA) <= names
+            "landscape-plateau", "valley-4", "valley-8"} <= names and set(SUITE_OPTIMA) <= names
