@@ -74,7 +74,7 @@ def main(args) -> int:
 
     from ..sim.animation import TrajectoryError, animate, frame_png, load_trajectory, save_trajectory, trajectory_path
     from ..runs.config import ConfigError
-    from .common import err
+    from .common import err, fail
 
     run: Path = args.run
     try:
@@ -112,7 +112,7 @@ def main(args) -> int:
         if args.frame_png:
             frame_png(trajectory, args.frame_png, view=args.view, title=title)
     except (ConfigError, TrajectoryError, ValueError, RuntimeError, NotImplementedError, OSError) as exc:
-        err.print(f"[red]adaptix animate:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+        fail("animate", exc)
         return 2
     print(f"animation: {out}" + (f"; frame: {args.frame_png}" if args.frame_png else ""))
     return 0

@@ -68,7 +68,7 @@ def main(args) -> int:
     from ..runs.resolve import resolve
     from ..runs.runio import atomic_write_text, write_json
     from ..runs.store import RunStore, StoreError
-    from .common import err, experiment_context, out_dir, run_overrides, store_path
+    from .common import err, experiment_context, fail, out_dir, run_overrides, store_path
 
     adapters = [a.strip() for a in args.adapters.split(",") if a.strip()]
     try:
@@ -84,7 +84,7 @@ def main(args) -> int:
         for name in adapters:  # every name and its options resolve before any work starts
             resolve(config.model_copy(update={"adapter": name})).close()
     except (ConfigError, ValueError) as exc:
-        err.print(f"[red]adaptix compare:[/] {exc}")
+        fail("compare", exc)  # escaped: "adaptix[peers]" is not markup
         return 2
     change = min((s.block for s in config.schedule), default=None)
     args.store = store_path(args)  # --store, else $ADAPTIX_STORE, else the default store
@@ -107,7 +107,7 @@ def main(args) -> int:
             result = run_compare(ctx, config, adapters, args.runs, optimum=optimum, change_block=change,
                                  optimum_after=args.optimum_after, name=args.name)
     except StoreError as exc:
-        err.print(f"[red]adaptix compare:[/] {exc}")
+        fail("compare", exc)  # escaped: "adaptix[peers]" is not markup
         return 2
     except KeyboardInterrupt:
         err.print(f"interrupted; finished runs are in {args.store}: run the same command with --resume")

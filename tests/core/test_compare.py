@@ -170,3 +170,17 @@ def test_two_changes_at_one_block_are_one_schedule_step():
     assert steps == [{"block": 151, "plant_settings": {"optimum_shift_stride_angle_deg": 3,
                                                        "optimum_shift_touchdown_pressure": 1.5}},
                      {"block": 201, "gait_settings": {"x": 2}}]
+
+
+def test_an_error_naming_an_extra_prints_it_whole(tmp_path, monkeypatch, capsys):
+    """A missing peer library's message names "pip install 'adaptix[peers]'": rich must not eat "[peers]"."""
+    from adaptix.adapters.common import MissingLibraryError
+    import adaptix.runs.resolve
+
+    def missing(config):
+        raise MissingLibraryError("the 'cma' adapter needs the 'cma' package; install the peers with: "
+                                  "pip install 'adaptix[peers]'")
+
+    monkeypatch.setattr(adaptix.runs.resolve, "resolve", missing)
+    assert main(["compare", "--plant", "landscape", "--adapters", "cma", "--store", str(tmp_path / "s.db")]) == 2
+    assert "pip install 'adaptix[peers]'" in capsys.readouterr().err
