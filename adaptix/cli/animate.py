@@ -84,11 +84,10 @@ def main(args) -> int:
             title = run.stem
         else:
             if args.block is None:
-                err.print("[red]adaptix animate:[/] --block N (1-based) is needed with a run folder")
+                fail("animate", "--block N (1-based) is needed with a run folder")
                 return 2
             if not (run / "summary.json").is_file():
-                err.print(f"[red]adaptix animate:[/] {run} is neither a recording (.npz) nor a run folder "
-                          f"with summary.json")
+                fail("animate", f"{run} is neither a recording (.npz) nor a run folder with summary.json")
                 return 2
             _check_block(json.loads((run / "summary.json").read_text()), run, args.block)
             saved = trajectory_path(run, args.block)

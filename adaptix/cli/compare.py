@@ -84,7 +84,7 @@ def main(args) -> int:
         for name in adapters:  # every name and its options resolve before any work starts
             resolve(config.model_copy(update={"adapter": name})).close()
     except (ConfigError, ValueError) as exc:
-        fail("compare", exc)  # escaped: "adaptix[peers]" is not markup
+        fail("compare", exc)
         return 2
     change = min((s.block for s in config.schedule), default=None)
     args.store = store_path(args)  # --store, else $ADAPTIX_STORE, else the default store
@@ -95,8 +95,8 @@ def main(args) -> int:
         if optimum is None and not config.plant_settings:
             optimum = SUITE_OPTIMA.get(config.plant)
         if optimum is None:
-            err.print(f"[red]adaptix compare:[/] no optimum: give --optimum, or run `adaptix sweep --plant "
-                      f"{config.plant}` with the same settings into {args.store} first")
+            fail("compare", f"no optimum: give --optimum, or run `adaptix sweep --plant {config.plant}` with the "
+                            f"same settings into {args.store} first")
             return 2
         err.print(f"compare: optimum {optimum:.4g}")
     out = out_dir(args, "compare")
@@ -107,7 +107,7 @@ def main(args) -> int:
             result = run_compare(ctx, config, adapters, args.runs, optimum=optimum, change_block=change,
                                  optimum_after=args.optimum_after, name=args.name)
     except StoreError as exc:
-        fail("compare", exc)  # escaped: "adaptix[peers]" is not markup
+        fail("compare", exc)
         return 2
     except KeyboardInterrupt:
         err.print(f"interrupted; finished runs are in {args.store}: run the same command with --resume")
