@@ -1,5 +1,6 @@
 """``trend-spsa``: ``tracking-spsa`` that tells a drifting optimum from one that stands
-still, follows the drift with a velocity estimate, and probes wider in more dimensions.
+still, follows the drift with a velocity estimate, probes wider in more dimensions, and
+searches off a plateau.
 
 Everything of ``tracking-spsa`` (adaptix/adapters/tracking.py: normalised differences
 ``z = clip(d / s, +-z_max)``, Hadamard rounds, Rprop trust radii, the acceptance test,
@@ -65,6 +66,29 @@ settling, the change detector) is kept. Added, in the order one iteration runs t
   raises the cost), so that one block does not read as a changed plant. A changed plant
   raises both blocks of a pair and is still seen.
 
+* **the plateau search** (the sixth version): within ``explore_window`` iterations of the start, while the
+  running level has fallen at most ``explore_progress`` times (a descent makes progress every few
+  iterations), no trend test is significant (T < N) and nothing has been found for ``explore_start``
+  iterations, the search widens every trust radius by ``explore_grow`` per iteration (up to ``rho_max``).
+  It is judged in a robust scale of the noise, ``median |d| / 0.6745`` over the last ``explore_start``
+  differences (sqrt(2) sigma on a flat cost, as s is; heavy tails widen s, not the median): the running
+  level ``explore_gain`` such scales below the search's start ends it, found (the radii stay wide, Rprop
+  narrows them in the descent); a CUSUM of the pair means above that start (slack ``explore_slack``,
+  threshold ``explore_threshold``) or ``explore_iterations`` without a find undo it (the centre and radii
+  as they were; the next wait doubles). On a flat cost sign-flipping steps shrink the radii to their floor,
+  right where the optimum stands and the slope is below the noise, wrong where the cost is flat over a region
+  wider than the probes (``landscape-plateau``, UPed's final model above 3.25e5 Pa). After the window a
+  search starts only with ``explore_after`` > 0: measured, a later search at a minimum reached by a descent
+  costs more than it finds (docs/adapters.md).
+* **walls** (the sixth version): within ``wall_memory`` iterations of a pair whose blocks differed beyond
+  ``outlier_bound`` scales (one probe over a wall: an optimum beside a cliff, UPed's at 140 deg/s), an
+  alarm is a wall first, answered by a return, even under a drift or ``return_memory``; one soon after that
+  return is a changed plant, as without a drift. A drift or a jump of the plant raises both blocks of a pair
+  (``wall_memory`` = 0 restores the fifth version). And the best centre a return goes to is the centre's
+  exponential average at the rate of the running level (``return_to_average``): the level lags the centre
+  by about 1 / rate iterations, so the centre when the level was lowest had already walked on, on an
+  optimum beside a cliff over its edge.
+
 Every quantity is in units of the difference scale s or of the unit box, so an affine
 change of the cost (a x cost + b, a > 0) or of the parameters' units changes no proposal.
 """
@@ -72,6 +96,7 @@ change of the cost (a x cost + b, a > 0) or of the parameters' units changes no 
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Mapping
 from typing import Any
 
@@ -119,6 +144,29 @@ class TrendOptions(TrackingOptions):
                                   "steps only, as before drift mode)")
     return_memory: int = Field(default=200, ge=0, description="iterations after a significant trend test in which "
                                "an alarm never sends the centre back")
+    explore_start: int = Field(default=12, ge=0, description="in the first explore_window iterations, the plateau "
+                               "search starts after this many iterations without progress (0: no plateau search)")
+    explore_window: int = Field(default=80, ge=0, description="iterations from the start in which explore_start "
+                                "applies")
+    explore_after: int = Field(default=0, ge=0, description="after explore_window, the search starts after this "
+                               "many iterations without progress (0: never)")
+    explore_grow: float = Field(default=2.0, gt=1, description="radius factor per iteration of the search")
+    explore_progress: int = Field(default=1, ge=0, description="the search may start only while the running level "
+                                  "has fallen at most this many times since the start")
+    explore_iterations: int = Field(default=20, ge=1, description="a search that finds no lower level in this many "
+                                    "iterations is undone")
+    explore_gain: float = Field(default=1.0, gt=0, description="the search has found a lower level when the running "
+                                "level falls this many difference scales (its start's) below its start")
+    explore_slack: float = Field(default=0.5, ge=0, description="slack of the search's CUSUM of the pair means "
+                                 "above the level at its start, difference scales")
+    explore_threshold: float = Field(default=2.5, gt=0, description="the search is undone when that CUSUM passes "
+                                     "this, difference scales")
+    return_to_average: bool = Field(default=True, description="the best centre an alarm returns to is the centre's "
+                                    "average (rate baseline_rate) when the running level was lowest (False: the "
+                                    "centre then)")
+    wall_memory: int = Field(default=4, ge=0, description="within this many iterations of a pair whose blocks "
+                             "differed beyond outlier_bound scales (one probe over a wall), an alarm goes back to the "
+                             "best centre first, even under a drift (0: never under a drift)")
     drift_threshold: float = Field(default=6.0, gt=0, description="drift mode may start only within "
                                    "watch_iterations of a trend test above N + this x sqrt(2 N), or of a jump")
     outlier_bound: float = Field(default=2.5, ge=0, description="after warmup, a difference enters the scale "
@@ -151,6 +199,22 @@ class TrendSPSA(TrackingSPSA):
         self.trends = 0  # watches started (one renewed before it ran out counts once)
         self.drifts = 0  # drift modes started
         self._minus: dict[str, float] | None = None  # the iteration's second probe (working units), once built
+        self._exploring = False  # the plateau search is on
+        self._return_iteration = -(1 << 30)  # the iteration of the last return to the best centre
+        self._since_split = 1 << 30  # iterations since a pair's two blocks differed beyond outlier_bound scales
+        self._x_average = list(self._x)  # the centre's exponential average (rate baseline_rate)
+        self._recent_d: list[float] = []  # the last explore_start |d|, for the search's robust scale
+        self._progress = 0  # falls of the running level (settling's progress) since the start
+        self._explore_from = 0  # the settling clock when the last search ended (0: since progress)
+        self._explore_backoff = 1  # the wait's factor, doubled by each search undone since progress
+        self._explore_x = list(self._x)  # centre, radii and running level when the search started
+        self._explore_rho = list(self._rho)
+        self._explore_ref = 0.0
+        self._explore_scale = 0.0  # the search's robust noise scale
+        self._explore_cusum = 0.0  # CUSUM of the pair means above that level (robust scales)
+        self._explore_age = 0  # iterations of the search
+        self.explorations = 0  # plateau searches started
+        self.reverts = 0  # searches undone (the cost rose: a minimum)
 
     def _settle(self) -> float:
         # a watch suspends settling: small probes would take the tests' power
@@ -239,8 +303,10 @@ class TrendSPSA(TrackingSPSA):
             # the two blocks disagree beyond the noise: the higher one is taken for an outlier and
             # winsorised, so that one block does not trip the change detector or the acceptance test
             mean = (cost if d > 0 else told) + bound * scale / 2
+            self._since_split = 0
         else:
             mean = (told + cost) / 2
+            self._since_split += 1
         self._settled += 1
         if self._rejected(mean, scale):  # tracking-spsa's acceptance test undid the long last step
             return
@@ -296,7 +362,8 @@ class TrendSPSA(TrackingSPSA):
         events = self.returns + self.jumps
         self._watch(mean, scale)
         if self.returns + self.jumps != events:
-            return  # the detector moved the centre or widened the radii: no test on this step
+            self._exploring = False  # the detector moved the centre or widened the radii: no test on this step
+            return
         n = len(slope)
         # with no slope each average has variance r / (2 - r) E[u_i^2]: T is about chi-square, N dof
         trend = slope_total * (2 - r) / (r * self._slope2) if self._iterations > o.warmup and self._slope2 > 0 else 0
@@ -319,13 +386,87 @@ class TrendSPSA(TrackingSPSA):
             self._watch_left = o.watch_iterations
             self._start_drift()
         self._path2 += b * (step2 / n - self._path2)
+        if o.explore_start:
+            self._explore(mean, d, trend < n)
+
+    def _explore(self, mean: float, d: float, no_slope: bool) -> None:
+        """The plateau search (module docstring): widen the radii while the level neither falls nor rises."""
+        o = self.options
+        if not self._exploring:
+            if self._iterations > o.explore_window:
+                if not o.explore_after:
+                    return
+            recent = self._recent_d
+            recent.append(d if d > 0 else -d)
+            if len(recent) > o.explore_start:
+                del recent[0]
+            if self._settled == 0:  # the level fell (or the plant changed): the waits start again
+                self._explore_from, self._explore_backoff = 0, 1
+                if self._iterations > 1:
+                    self._progress += 1
+                return
+            # the noise's scale, robust to outlier blocks (heavy tails widen s, not the median): for a
+            # difference d ~ N(0, 2 sigma^2) median |d| / 0.6745 = sqrt(2) sigma, s on a flat cost
+            scale = statistics.median(recent) / 0.6745
+            if not scale > 0:
+                return
+            if self._iterations <= o.explore_window and self._progress <= o.explore_progress:
+                # no descent yet (a descent makes progress every few iterations, noise on a flat cost once or
+                # twice in a run)
+                wait = o.explore_start
+            else:
+                wait = o.explore_after
+            if (wait and no_slope and not (self._watch_left or self._drift_left)
+                    and self._settled - self._explore_from >= wait * self._explore_backoff):
+                self._exploring = True
+                self._explore_x, self._explore_rho = list(self._x), list(self._rho)
+                # judged in the scale at its start, the noise's on a flat cost: wider probes widen the scale
+                # wherever the cost has structure, and a rise measured in it would read smaller
+                self._explore_ref, self._explore_scale = self._level, scale
+                self._explore_cusum, self._explore_age = 0.0, 0
+                self.explorations += 1
+            return
+        s0 = self._explore_scale
+        if self._level < self._explore_ref - o.explore_gain * s0:
+            self._exploring = False  # found a lower level: the radii stay wide, Rprop narrows them as it descends
+            self._explore_from, self._explore_backoff = self._settled, 1
+            return
+        self._explore_age += 1
+        self._explore_cusum = max(0.0, self._explore_cusum + (mean - self._explore_ref) / s0 - o.explore_slack)
+        if self._explore_cusum > o.explore_threshold or self._explore_age >= o.explore_iterations:
+            # the cost rises around the centre (a minimum, not a plateau) or nothing lower was found: undo,
+            # and wait twice as long from here
+            self._x, self._rho = list(self._explore_x), list(self._explore_rho)
+            self._last_mean = None
+            self._exploring = False
+            self._explore_from, self._explore_backoff = self._settled, 2 * self._explore_backoff
+            self.reverts += 1
+            return
+        top, grow = o.rho_max, o.explore_grow
+        self._rho = [top if r * grow > top else r * grow for r in self._rho]
 
     def _watch(self, level: float, scale: float) -> None:
-        if self._drift_left or self._since_trend <= self.options.return_memory:
-            # under a drift the best centre is stale: an alarm is a changed plant, never a wall
-            self._since_return = 0
-        jumps = self.jumps
+        o = self.options
+        if self._drift_left or self._since_trend <= o.return_memory:
+            if not (o.wall_memory and self._since_split <= o.wall_memory):
+                # under a drift the best centre is stale: an alarm is a changed plant, never a wall
+                self._since_return = 0
+            elif self._iterations - self._return_iteration > o.return_window:
+                # a wall (module docstring): an alarm now goes back to the best centre first, and one soon
+                # after that return is a changed plant, as without a drift
+                self._since_return = o.return_window + 1
+        if o.return_to_average:
+            # the centre averaged as the running level averages the pair means (rate baseline_rate): the
+            # level lags the centre by about 1 / rate iterations, so the centre when the level is lowest is
+            # where the centre went after it, on an optimum beside a cliff over its edge
+            rate = o.baseline_rate
+            self._x_average = [a + rate * (x - a) for a, x in zip(self._x_average, self._x)]
+        jumps, best, returns = self.jumps, self._best_level, self.returns
         super()._watch(level, scale)
+        if self.returns != returns:
+            self._return_iteration = self._iterations
+        if o.return_to_average and self.jumps == jumps and self._best_level != best:
+            self._best_x = list(self._x_average)
         if self.jumps != jumps:
             # a changed plant may keep changing: watch it; the velocity test may start drift mode
             if not self._watch_left:
@@ -336,7 +477,14 @@ class TrendSPSA(TrackingSPSA):
         return {**super()._state(), "slope": list(self._slope), "slope2": self._slope2, "path": list(self._path),
                 "path2": self._path2, "velocity": list(self._velocity), "watch_left": self._watch_left,
                 "drift_left": self._drift_left, "start_left": self._start_left, "since_trend": self._since_trend,
-                "trends": self.trends, "drifts": self.drifts}
+                "trends": self.trends, "drifts": self.drifts, "exploring": self._exploring,
+                "progress": self._progress, "recent_d": list(self._recent_d), "x_average": list(self._x_average),
+                "since_split": self._since_split, "return_iteration": self._return_iteration,
+                "explore_from": self._explore_from, "explore_backoff": self._explore_backoff,
+                "explore_x": list(self._explore_x),
+                "explore_rho": list(self._explore_rho), "explore_ref": self._explore_ref,
+                "explore_scale": self._explore_scale, "explore_age": self._explore_age,
+                "explore_cusum": self._explore_cusum, "explorations": self.explorations, "reverts": self.reverts}
 
     def _load_state(self, state: Mapping[str, Any]) -> None:
         super()._load_state(state)
@@ -351,6 +499,23 @@ class TrendSPSA(TrackingSPSA):
         self._since_trend = int(state["since_trend"])
         self.trends = int(state["trends"])
         self.drifts = int(state["drifts"])
+        self._exploring = bool(state["exploring"])
+        self._recent_d = [float(v) for v in state["recent_d"]]
+        self._x_average = [float(v) for v in state["x_average"]]
+        self._since_split = int(state["since_split"])
+        self._return_iteration = int(state["return_iteration"])
+        self._progress = int(state["progress"])
+        self._explore_from = int(state["explore_from"])
+        self._explore_backoff = int(state["explore_backoff"])
+        self._explore_x = [float(v) for v in state["explore_x"]]
+        self._explore_rho = [float(v) for v in state["explore_rho"]]
+        self._explore_ref = float(state["explore_ref"])
+        self._explore_cusum = float(state["explore_cusum"])
+        self._explore_scale = float(state["explore_scale"])
+        self._explore_age = int(state["explore_age"])
+        self.explorations = int(state["explorations"])
+        self.reverts = int(state["reverts"])
 
     def describe(self) -> dict[str, Any]:
-        return {**super().describe(), "trends": self.trends, "drifts": self.drifts}
+        return {**super().describe(), "trends": self.trends, "drifts": self.drifts,
+                "explorations": self.explorations, "reverts": self.reverts}
