@@ -156,11 +156,11 @@ class TrendOptions(TrackingOptions):
     explore_iterations: int = Field(default=20, ge=1, description="a search that finds no lower level in this many "
                                     "iterations is undone")
     explore_gain: float = Field(default=1.0, gt=0, description="the search has found a lower level when the running "
-                                "level falls this many difference scales (its start's) below its start")
+                                "level falls this many robust noise scales (its start's) below its start")
     explore_slack: float = Field(default=0.5, ge=0, description="slack of the search's CUSUM of the pair means "
-                                 "above the level at its start, difference scales")
+                                 "above the level at its start, robust noise scales")
     explore_threshold: float = Field(default=2.5, gt=0, description="the search is undone when that CUSUM passes "
-                                     "this, difference scales")
+                                     "this, robust noise scales")
     return_to_average: bool = Field(default=True, description="the best centre an alarm returns to is the centre's "
                                     "average (rate baseline_rate) when the running level was lowest (False: the "
                                     "centre then)")
@@ -393,9 +393,8 @@ class TrendSPSA(TrackingSPSA):
         """The plateau search (module docstring): widen the radii while the level neither falls nor rises."""
         o = self.options
         if not self._exploring:
-            if self._iterations > o.explore_window:
-                if not o.explore_after:
-                    return
+            if self._iterations > o.explore_window and not o.explore_after:
+                return
             recent = self._recent_d
             recent.append(d if d > 0 else -d)
             if len(recent) > o.explore_start:
@@ -405,11 +404,6 @@ class TrendSPSA(TrackingSPSA):
                 if self._iterations > 1:
                     self._progress += 1
                 return
-            # the noise's scale, robust to outlier blocks (heavy tails widen s, not the median): for a
-            # difference d ~ N(0, 2 sigma^2) median |d| / 0.6745 = sqrt(2) sigma, s on a flat cost
-            scale = statistics.median(recent) / 0.6745
-            if not scale > 0:
-                return
             if self._iterations <= o.explore_window and self._progress <= o.explore_progress:
                 # no descent yet (a descent makes progress every few iterations, noise on a flat cost once or
                 # twice in a run)
@@ -418,6 +412,11 @@ class TrendSPSA(TrackingSPSA):
                 wait = o.explore_after
             if (wait and no_slope and not (self._watch_left or self._drift_left)
                     and self._settled - self._explore_from >= wait * self._explore_backoff):
+                # the noise's scale, robust to outlier blocks (heavy tails widen s, not the median): for a
+                # difference d ~ N(0, 2 sigma^2) median |d| / 0.6745 = sqrt(2) sigma, s on a flat cost
+                scale = statistics.median(recent) / 0.6745
+                if not scale > 0:
+                    return
                 self._exploring = True
                 self._explore_x, self._explore_rho = list(self._x), list(self._rho)
                 # judged in the scale at its start, the noise's on a flat cost: wider probes widen the scale
